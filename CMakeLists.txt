@@ -1,0 +1,51 @@
+cmake_minimum_required(VERSION 3.20)
+project(granular_dem LANGUAGES CXX)
+
+set(CMAKE_CXX_STANDARD 20)
+set(CMAKE_CXX_STANDARD_REQUIRED ON)
+set(CMAKE_CXX_EXTENSIONS OFF)
+if(NOT CMAKE_BUILD_TYPE)
+  set(CMAKE_BUILD_TYPE Release)
+endif()
+set(CMAKE_CXX_FLAGS_RELEASE "-O3")
+add_compile_options(-Wall -Wextra -Wpedantic)
+set(CMAKE_RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/bin)
+
+find_package(Eigen3 3.3 REQUIRED NO_MODULE)
+find_package(Boost 1.74 REQUIRED COMPONENTS program_options unit_test_framework)
+find_package(OpenMP REQUIRED)
+find_package(nlohmann_json 3 REQUIRED)
+find_package(VTK REQUIRED COMPONENTS CommonCore CommonDataModel IOXML)
+
+# The engine: header-only templates, plus the VTK writer compiled once.
+add_library(dem_engine INTERFACE)
+target_include_directories(dem_engine INTERFACE ${CMAKE_SOURCE_DIR})
+target_link_libraries(dem_engine INTERFACE Eigen3::Eigen Boost::program_options
+                      nlohmann_json::nlohmann_json OpenMP::OpenMP_CXX)
+
+# --- One binary per (case, model): build/bin/<case>-<model> --------------------------------
+# A model: "<header name>:<class>" in models/. A case: a folder of cases/ with main.cpp.
+set(DEM_MODELS
+  viscoelastic:Viscoelastic
+  walton:Walton
+  pournin:Pournin)
+set(DEM_CASES
+  collision)
+
+foreach(model ${DEM_MODELS})
+  string(REPLACE ":" ";" parts ${model})
+  list(GET parts 0 header)
+  list(GET parts 1 class)
+  set(dir ${CMAKE_BINARY_DIR}/models/${header})
+  file(WRITE ${dir}/selected_model.hpp.in
+       "#pragma once\n#include \"models/${header}.hpp\"\nnamespace dem { using SelectedModel = ${class}; }\n")
+  configure_file(${dir}/selected_model.hpp.in ${dir}/selected_model.hpp COPYONLY)
+  foreach(case ${DEM_CASES})
+    add_executable(${case}-${header} cases/${case}/main.cpp)
+    target_include_directories(${case}-${header} PRIVATE ${dir})
+    target_link_libraries(${case}-${header} PRIVATE dem_engine)
+  endforeach()
+endforeach()
+
+enable_testing()
+add_subdirectory(tests)

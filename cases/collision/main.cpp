@@ -1,0 +1,58 @@
+// collision-<model>: one collision, measured (see collision.hpp). Example:
+//   build/bin/collision-pournin --speed 0.2 --angle 30 --wall --out out/collision
+#include <iostream>
+
+#include "../../src/cli.hpp"
+#include "collision.hpp"
+#include "selected_model.hpp"
+
+int main(int argc, char** argv) {
+  using namespace dem;
+  return cli::run([&] {
+    collision::Config cfg;
+    std::string out = "out/collision";
+    cli::po::options_description d("collision-" + std::string(SelectedModel::name) + " options");
+    d.add_options()("help,h", "this help")
+        ("speed", cli::po::value(&cfg.speed)->default_value(cfg.speed), "relative speed (m/s), > 0")
+        ("angle", cli::po::value(&cfg.angle_deg)->default_value(cfg.angle_deg),
+         "impact angle from the normal (degrees), 0 <= angle < 90")
+        ("wall", cli::po::bool_switch(&cfg.wall), "grain against a wall instead of a grain")
+        ("radius", cli::po::value(&cfg.radius)->default_value(cfg.radius), "grain radius (m)")
+        ("density", cli::po::value(&cfg.density)->default_value(cfg.density), "grain density (kg/m^3)")
+        ("dt", cli::po::value(&cfg.dt), "time step (s); default t_c/200")
+        ("out", cli::po::value(&out)->default_value(out), "output folder");
+    cli::add_contact_options(d, cfg.spec, true);
+    if (!cli::parse(argc, argv, d)) return 0;
+
+    cli::Stopwatch clock;
+    const collision::Result r = collision::run<SelectedModel>(cfg);  // validates first
+    const double seconds = clock.seconds();
+    nlohmann::json j{{"model", SelectedModel::name},
+                     {"case", "collision"},
+                     {"parameters", cli::spec_json(cfg.spec, true)},
+                     {"speed", cfg.speed},
+                     {"angle", cfg.angle_deg},
+                     {"wall", cfg.wall},
+                     {"dt", r.dt},
+                     {"e_n", r.e_n},
+                     {"e_t", r.e_t},
+                     {"t_c", r.t_c},
+                     {"t_start", r.t_start},
+                     {"overlap_duration", r.overlap_duration},
+                     {"max_overlap", r.max_overlap},
+                     {"normal_work_in", r.normal.work_in},
+                     {"normal_work_returned", r.normal.work_returned},
+                     {"normal_dissipated", r.normal.dissipated()},
+                     {"tangential_work_in", r.tangential.work_in},
+                     {"tangential_work_returned", r.tangential.work_returned},
+                     {"tangential_dissipated", r.tangential.dissipated()},
+                     {"slid", r.slid},
+                     {"steps", r.steps},
+                     {"wall_seconds", seconds}};
+    const auto dir = cli::output_dir(out);
+    cli::write_json(dir / "summary.json", j);
+    std::cout << "e_n = " << r.e_n << "  e_t = " << r.e_t << "  t_c = " << r.t_c << " s  ("
+              << r.steps << " steps, " << seconds << " s)\n";
+    return 0;
+  });
+}

@@ -1,0 +1,114 @@
+// What every force model shares, and all a model may depend on: the contact geometry the
+// engine hands over (Eqs. 1-6 already evaluated), the user-level calibration targets, the
+// per-direction energy ledger, and the parameter error. Nothing here knows about particles,
+// neighbour lists or integrators, so a model header can be dropped into another engine.
+#pragma once
+
+#include <Eigen/Core>
+#include <Eigen/Geometry>  // cross products
+
+#include <cmath>
+#include <limits>
+#include <numbers>
+#include <sstream>
+#include <stdexcept>
+#include <string>
+
+namespace dem {
+
+using Vec3 = Eigen::Vector3d;
+inline constexpr double pi = std::numbers::pi;
+
+// Normal part of a contact, seen by a model. "Effective mass" is the paper's m_eff
+// (1/m_eff = 1/m1 + 1/m2; a wall contact uses the grain's own mass).
+struct NormalGeometry {
+  double overlap = 0;  // xi_n > 0 while the grains overlap
+  double rate = 0;     // d(xi_n)/dt, Eq. (5); only filled for models with needs_rate
+  double m_eff = 0;
+};
+
+// Tangential part. `overlap` is xi_t after the engine transported it with the contact plane
+// (Eq. 3); a model may shorten it when the contact slides. `increment` is the change this
+// step from the contact motion alone (-v_c,t dt), so overlap - increment is the old spring
+// seen in the new plane.
+struct TangentialGeometry {
+  Vec3 overlap = Vec3::Zero();
+  Vec3 increment = Vec3::Zero();
+  Vec3 rate = Vec3::Zero();  // d(xi_t)/dt = -v_c,t, Eq. (6); only for models with needs_rate
+  double m_t = 0;  // tangential effective mass: 1/m_t = 1/m_eff + R1^2/I1 + R2^2/I2 (Eq. 20)
+};
+
+// The calibration targets a user gives (Sec. III): restitution, contact duration, friction,
+// and the paper's alpha (Eq. 29) for its own model. Models take what they need.
+struct ContactSpec {
+  double e_n = 0.9;
+  double e_t = 0.9;
+  double t_c = 1e-4;
+  double mu = 0.5;     // +inf: sticky contact, no Coulomb limit (the assumption of Sec. III)
+  double alpha = 0.5;  // k(2b)/k(1), normal direction
+  double alpha_t = std::numeric_limits<double>::quiet_NaN();  // tangential; NaN: same as alpha
+};
+
+// Force-overlap branches, for output and tests (Fig. 2).
+enum class Branch : int {
+  none = 0,
+  loading = 1,        // (1): first loading, slope k(1)
+  unloading = 2,      // (2a)
+  final_elastic = 3,  // (2b): slope k(2b) = alpha k(1), ends at the origin
+  reloading = 4,      // (3)
+  force_free = 5,     // Walton: unloaded below the plastic overlap, no force
+  sliding = 6,        // tangential force on the Coulomb limit
+};
+inline constexpr const char* branch_legend =
+    "0 none, 1 loading, 2 unloading (2a), 3 final elastic (2b), 4 reloading (3), "
+    "5 force free, 6 sliding";
+
+// Work of one force component along its own overlap, split by phase as the paper does
+// (Sec. VI: "work of the contact force in all loading and reloading phases").
+// `stored` is what the contact would give back if it unloaded now; so
+// dissipated = in - returned - stored at any instant, and = in - returned once it is over.
+struct Ledger {
+  double work_in = 0;
+  double work_returned = 0;
+  double stored = 0;
+  void add(double dw, bool loading) {
+    if (loading) work_in += dw; else work_returned -= dw;
+  }
+  double dissipated() const { return work_in - work_returned - stored; }
+};
+
+struct ParameterError : std::invalid_argument {
+  using std::invalid_argument::invalid_argument;
+};
+
+// One-line message naming the option and its allowed range.
+inline void require(bool ok, const char* option, double value, const std::string& range) {
+  if (ok) return;
+  std::ostringstream s;
+  s.precision(10);
+  s << option << " = " << value << " is out of range: allowed " << range;
+  throw ParameterError(s.str());
+}
+
+inline void validate_common(const ContactSpec& s, bool tangential) {
+  require(std::isfinite(s.e_n) && s.e_n > 0 && s.e_n <= 1, "--e-n", s.e_n, "0 < e_n <= 1");
+  if (tangential)
+    require(std::isfinite(s.e_t) && s.e_t > 0 && s.e_t <= 1, "--e-t", s.e_t, "0 < e_t <= 1");
+  require(std::isfinite(s.t_c) && s.t_c > 0, "--t-c", s.t_c, "t_c > 0 (seconds)");
+  require(!std::isnan(s.mu) && s.mu >= 0, "--mu", s.mu, "mu >= 0 (inf for a sticky contact)");
+}
+
+// Coulomb limit of Eq. (8). A tensile normal force (the viscoelastic dashpot near the end of
+// a contact) carries no friction; mu = inf means no limit at all.
+inline double coulomb_limit(double mu, double normal_force) {
+  if (std::isinf(mu)) return std::numeric_limits<double>::infinity();
+  return mu * std::max(normal_force, 0.0);
+}
+
+// Effective masses of Eqs. (19)-(20).
+inline double effective_mass(double m1, double m2) { return 1.0 / (1.0 / m1 + 1.0 / m2); }
+inline double tangential_mass(double m_eff, double R1sq_over_I1, double R2sq_over_I2) {
+  return 1.0 / (1.0 / m_eff + R1sq_over_I1 + R2sq_over_I2);
+}
+
+}  // namespace dem

@@ -1,0 +1,189 @@
+// The paper's energy-controlled force, Sec. V, Eqs. (25)-(30), calibrated by Eq. (28).
+//
+// Loading and every reloading along slope k(1) (Fig. 2, right). When an unloading starts at
+// (xi, phi) with stored energy E (Eq. 25, E' = phi xi', E = 0 when the contact opens), the
+// path down is a line (2a) to the knee xi_x, then the final elastic line (2b) phi = k(2b) xi,
+// k(2b) = alpha k(1) (Eq. 29). The knee (Eq. 27) and the slope (Eq. 26) make the unloading
+// give back exactly e^2 E:
+//
+//   xi_x = (phi xi - 2 e^2 E) / (phi - k2b xi),   k2a = (phi - k2b xi_x) / (xi - xi_x).
+//
+// Bound on alpha (README, "The bound on alpha"): for a single loading E = k1 xi^2/2 and
+// xi_x = xi (1 - e^2)/(1 - alpha), inside [0, xi] only if alpha <= e^2. Above it, Eqs.
+// (26)-(27) give back more than was brought. The paper prints 0 < alpha <= 1 - e^2 (Eq. 30);
+// we enforce 0 < alpha <= e^2.
+//
+// After reloadings Eq. (27) can leave [0, xi]; what we do then (README):
+//   xi_x < 0  (e^2 E > phi xi / 2, more to give back than the chord to the origin holds):
+//             unload along the chord to the origin, which gives back phi xi / 2 < e^2 E;
+//   xi_x > xi (e^2 E < k2b xi^2 / 2): drop at once to 2b and follow it, which gives back
+//             k2b xi^2 / 2 <= E (the path never goes below 2b, so E >= k2b xi^2 / 2).
+// Both never return more than was brought; they are counted in State::clamped.
+#pragma once
+
+#include <algorithm>
+#include <array>
+#include <cmath>
+
+#include "common.hpp"
+#include "piecewise.hpp"
+#include "scalar_tangential.hpp"
+
+namespace dem {
+
+struct PourninLaw {
+  struct Coeffs {
+    double k1, k2b, e2;  // loading slope, final elastic slope (N/m), restitution squared
+  };
+  struct State {
+    double xi = 0, phi = 0;  // last point of the path
+    double E = 0;            // Eq. (25)
+    double xr = 0, fr = 0;   // start of the current branch
+    double xx = 0, k2a = 0;  // knee and 2a slope of the current unloading
+    bool unloading = false;
+    int reversals = 0, clamped = 0;
+    Branch branch = Branch::loading;
+    Ledger ledger;
+  };
+
+  struct Unloading {
+    double fr, k2a, xx;
+    int clamped;
+  };
+
+  // Eqs. (26)-(27) from the point (xi, phi) with energy E.
+  static Unloading plan(const Coeffs& c, double xi, double phi, double E) {
+    const double den = phi - c.k2b * xi;  // >= 0: the path never goes below 2b
+    const double num = phi * xi - 2.0 * c.e2 * E;
+    if (xi <= 0.0) return {0.0, c.k2b, 0.0, 0};
+    if (den <= 0.0 || num >= den * xi)  // knee beyond xi: drop to 2b
+      return {c.k2b * xi, c.k2b, xi, den > 0.0 && num > den * xi ? 1 : 0};
+    if (num <= 0.0) return {phi, phi / xi, 0.0, num < 0.0 ? 1 : 0};  // knee below 0: chord
+    const double xx = num / den;
+    return {phi, (phi - c.k2b * xx) / (xi - xx), xx, 0};
+  }
+
+  static double force_at(const Coeffs& c, const State& s, double x) {
+    if (!s.unloading) return s.fr + c.k1 * (x - s.xr);
+    return std::max(s.fr + s.k2a * (x - s.xr), c.k2b * x);  // 2a, then 2b below the knee
+  }
+
+  // Energy the unloading described by s gives back from x down to the origin.
+  static double area_to_origin(const Coeffs& c, const State& s, double x) {
+    return integrate_linear_pieces([&](double q) { return force_at(c, s, q); }, 0.0, x,
+                                   std::array<double, 1>{s.xx});
+  }
+
+  static void begin_unloading(const Coeffs& c, State& s) {
+    const Unloading u = plan(c, s.xi, s.phi, s.E);
+    s.unloading = true;
+    s.xr = s.xi;
+    s.fr = u.fr;
+    s.k2a = u.k2a;
+    s.xx = u.xx;
+    s.clamped += u.clamped;
+  }
+
+  static double stored(const Coeffs& c, const State& s) {
+    if (s.unloading) return area_to_origin(c, s, s.xi);
+    State t = s;
+    begin_unloading(c, t);
+    return area_to_origin(c, t, t.xi);
+  }
+
+  static double advance(const Coeffs& c, State& s, double x) {
+    const bool up = x > s.xi, down = x < s.xi;
+    if (down && !s.unloading) {
+      ++s.reversals;
+      begin_unloading(c, s);
+    } else if (up && s.unloading) {  // reloading at slope k(1) from where we are
+      ++s.reversals;
+      s.unloading = false;
+      s.xr = s.xi;
+      s.fr = s.phi;
+    }
+    const double dw = integrate_linear_pieces([&](double q) { return force_at(c, s, q); }, s.xi,
+                                              x, std::array<double, 1>{s.unloading ? s.xx : -1.0});
+    s.E += dw;
+    s.ledger.add(dw, up);
+    s.xi = x;
+    s.phi = force_at(c, s, x);
+    s.ledger.stored = stored(c, s);
+    if (s.unloading) s.branch = x > s.xx ? Branch::unloading : Branch::final_elastic;
+    else s.branch = s.reversals == 0 ? Branch::loading : Branch::reloading;
+    return s.phi;
+  }
+
+  static void restart_at(const Coeffs& c, State& s, double x) {
+    s.xi = x;
+    s.phi = c.k1 * x;
+    s.E = 0.5 * c.k1 * x * x;
+    s.xr = s.fr = s.xx = s.k2a = 0.0;
+    s.unloading = false;
+    s.branch = x > 0 ? Branch::loading : Branch::none;
+    s.ledger.stored = stored(c, s);
+  }
+};
+
+struct Pournin {
+  static constexpr const char* name = "pournin";
+  static constexpr bool needs_rate = false;
+  static constexpr bool hysteretic = true;
+
+  struct Params {
+    double k1n = 0, k1t = 0;  // Eq. (28) per unit effective mass, t(1) = t_c / 2
+    double alpha = 0, alpha_t = 0, e2n = 0, e2t = 0, mu = 0;
+
+    static Params calibrate(const ContactSpec& s, bool tangential = true) {
+      validate_common(s, tangential);
+      Params p;
+      p.alpha = s.alpha;
+      p.alpha_t = std::isnan(s.alpha_t) ? s.alpha : s.alpha_t;
+      p.e2n = s.e_n * s.e_n;
+      p.e2t = s.e_t * s.e_t;
+      require(p.alpha > 0 && p.alpha <= p.e2n, "--alpha", p.alpha,
+              "0 < alpha <= e_n^2 = " + std::to_string(p.e2n) +
+                  " (the paper's Eq. 30 prints 1 - e_n^2; see README)");
+      if (tangential)
+        require(p.alpha_t > 0 && p.alpha_t <= p.e2t, "--alpha-t", p.alpha_t,
+                "0 < alpha_t <= e_t^2 = " + std::to_string(p.e2t));
+      const double t1 = 0.5 * s.t_c, w = pi / (2.0 * t1);
+      p.k1n = p.k1t = w * w;
+      p.mu = s.mu;
+      return p;
+    }
+  };
+
+  using NormalState = PourninLaw::State;
+  using TangentialState = PourninLaw::State;
+
+  static PourninLaw::Coeffs normal_coeffs(const Params& p, double m_eff) {
+    return {p.k1n * m_eff, p.alpha * p.k1n * m_eff, p.e2n};
+  }
+
+  static double normal_force(const Params& p, NormalState& s, const NormalGeometry& g) {
+    return PourninLaw::advance(normal_coeffs(p, g.m_eff), s, g.overlap);
+  }
+
+  static Vec3 tangential_force(const Params& p, TangentialState& s, TangentialGeometry& g,
+                               double normal_force) {
+    return ScalarTangential<PourninLaw>::force({p.k1t * g.m_t, p.alpha_t * p.k1t * g.m_t, p.e2t},
+                                               s, g, coulomb_limit(p.mu, normal_force));
+  }
+
+  static double release_overlap(const Params&, const NormalState&, double) { return 0.0; }
+
+  // Single-contact 2a slope: k2a/k1 = (1 - 2 alpha + alpha e^2)/(e^2 - alpha) (from Eqs. 26-27
+  // with E = k1 xi^2/2); infinite at alpha = e^2, where 2a is a vertical drop and does not
+  // limit the step. omega^2 = k/m_eff.
+  static double single_contact_k2a_ratio(double alpha, double e2) {
+    return alpha < e2 ? (1.0 - 2.0 * alpha + alpha * e2) / (e2 - alpha) : 1.0;
+  }
+  static double critical_time_step(const Params& p, bool tangential) {
+    double k = p.k1n * std::max(1.0, single_contact_k2a_ratio(p.alpha, p.e2n));
+    if (tangential) k = std::max(k, p.k1t * std::max(1.0, single_contact_k2a_ratio(p.alpha_t, p.e2t)));
+    return 2.0 / std::sqrt(k);
+  }
+};
+
+}  // namespace dem

@@ -1,0 +1,104 @@
+// Viscoelastic (Cundall-Strack) force, Eqs. (10)-(11), calibrated by Eq. (22).
+//
+//   phi_n = k_n xi_n + c_n dxi_n/dt          phi_t = k_t xi_t + c_t dxi_t/dt
+//
+// Calibration (Eq. 22) makes a single sticky contact last t_c (until xi_n returns to zero)
+// and restore e_n, e_t. Eq. (22) prints c_t = -m_t ln(e_t)/t_c; the tangential equation (21)
+// has the same form as the normal one, so c_t = -2 m_t ln(e_t)/t_c: the printed value misses
+// the factor 2 (README, "Where the paper is wrong"; tests/test_calibration.cpp).
+// The force is kept as written, tensile in the last 2|ln e_n|/(pi^2+ln^2 e_n) of the contact,
+// because Eq. (22) relies on it; the Coulomb limit then allows no tangential force there.
+#pragma once
+
+#include <algorithm>
+#include <cmath>
+
+#include "common.hpp"
+
+namespace dem {
+
+struct Viscoelastic {
+  static constexpr const char* name = "viscoelastic";
+  static constexpr bool needs_rate = true;   // the dashpot needs dxi/dt
+  static constexpr bool hysteretic = false;  // no branches
+
+  // Stiffness and damping per unit effective mass (k = kn m_eff, c = cn m_eff): one set of
+  // parameters serves every pair, whatever its masses (Sec. III, Eq. 22).
+  struct Params {
+    double kn = 0, cn = 0, kt = 0, ct = 0, mu = 0;
+
+    static Params calibrate(const ContactSpec& s, bool tangential = true) {
+      validate_common(s, tangential);
+      const double ln_n = std::log(s.e_n), ln_t = std::log(s.e_t);
+      Params p;
+      p.kn = (pi * pi + ln_n * ln_n) / (s.t_c * s.t_c);
+      p.cn = -2.0 * ln_n / s.t_c;
+      p.kt = (pi * pi + ln_t * ln_t) / (s.t_c * s.t_c);
+      p.ct = -2.0 * ln_t / s.t_c;
+      p.mu = s.mu;
+      return p;
+    }
+  };
+
+  struct NormalState {
+    double xi = 0, phi = 0;  // last sample, for the trapezoid of the ledger
+    bool unloading = false;
+    int reversals = 0;
+    Ledger ledger;
+  };
+  struct TangentialState {
+    Vec3 phi = Vec3::Zero();
+    Branch branch = Branch::none;  // sliding while on the Coulomb limit
+    Ledger ledger;
+  };
+
+  static double normal_force(const Params& p, NormalState& s, const NormalGeometry& g) {
+    const double k = p.kn * g.m_eff, c = p.cn * g.m_eff;
+    const double phi = k * g.overlap + c * g.rate;
+    const bool up = g.overlap > s.xi, down = g.overlap < s.xi;
+    if ((up && s.unloading) || (down && !s.unloading)) { s.unloading = down; ++s.reversals; }
+    s.ledger.add(0.5 * (s.phi + phi) * (g.overlap - s.xi), up);
+    s.xi = g.overlap;
+    s.phi = phi;
+    s.ledger.stored = 0.5 * k * g.overlap * g.overlap;
+    return phi;
+  }
+
+  // Coulomb (Eq. 8) by cutting the spring so that the force law, evaluated on the new spring,
+  // gives exactly the capped force: the next step starts from a consistent state.
+  static Vec3 tangential_force(const Params& p, TangentialState& s, TangentialGeometry& g,
+                               double normal_force) {
+    const double k = p.kt * g.m_t, c = p.ct * g.m_t;
+    const Vec3 old = g.overlap - g.increment;
+    const bool loading = g.overlap.squaredNorm() > old.squaredNorm();
+    Vec3 f = k * g.overlap + c * g.rate;
+    const double limit = coulomb_limit(p.mu, normal_force), fn = f.norm();
+    const bool sliding = fn > limit;
+    s.branch = sliding ? Branch::sliding : Branch::none;
+    if (sliding) {
+      f *= limit / fn;
+      g.overlap = (f - c * g.rate) / k;
+    }
+    s.ledger.add(0.5 * (s.phi + f).dot(g.increment), loading);
+    s.phi = f;
+    s.ledger.stored = 0.5 * k * g.overlap.squaredNorm();
+    return f;
+  }
+
+  // Overlap at which the contact stops acting on the grains (Sec. III: when xi_n is back to 0).
+  static double release_overlap(const Params&, const NormalState&, double) { return 0.0; }
+
+  // Velocity Verlet is stable for omega dt < 2; with damping ratio z the limit of the
+  // central-difference scheme is (2/omega)(sqrt(1+z^2) - z). omega^2 = k/m_eff = kn.
+  static double critical_time_step(const Params& p, bool tangential) {
+    auto limit = [](double k, double c) {
+      const double w = std::sqrt(k), z = c / (2.0 * w);
+      return 2.0 / w * (std::sqrt(1.0 + z * z) - z);
+    };
+    double dt = limit(p.kn, p.cn);
+    if (tangential) dt = std::min(dt, limit(p.kt, p.ct));
+    return dt;
+  }
+};
+
+}  // namespace dem

@@ -1,0 +1,138 @@
+// Walton-Braun force, Eqs. (12)-(15), calibrated by Eq. (24).
+//
+// Loading along k(1) xi (plastic), unloading and elastic reloading along lines of slope
+// k(2a) > k(1) (Fig. 2, left). The elastic line is kept as a point (ax, af) and the slope
+// k2: Eq. (13) with (xi^M, phi^M) the last reversal.
+//
+// One reading of Eq. (13) is fixed here: a reversal inside the force-free zone (unloaded
+// below the plastic overlap xi^M - phi^M/k2, where phi = max(...,0) = 0) does not move the
+// elastic line; reloading then starts at the plastic overlap. Taken literally, Eq. (13)
+// would anchor the line at (xi, 0) and shift the plastic deformation back. A reversal with
+// positive force lies on the current line anyway, so only the force-free case differs.
+//
+// Eq. (24) sets t_c as the duration of the force: the grains keep overlapping for another
+// 2 t_c (1 - e)/(pi e) after the force has vanished (README, "Walton: duration").
+#pragma once
+
+#include <algorithm>
+#include <cmath>
+#include <limits>
+
+#include "common.hpp"
+#include "piecewise.hpp"
+#include "scalar_tangential.hpp"
+
+namespace dem {
+
+struct WaltonLaw {
+  struct Coeffs {
+    double k1, k2;  // loading and elastic slopes of this contact (N/m)
+  };
+  struct State {
+    double xi = 0, phi = 0;  // last point of the path
+    double ax = 0, af = 0;   // a point of the current elastic line (slope k2)
+    bool unloading = false;
+    int reversals = 0;
+    Branch branch = Branch::loading;
+    Ledger ledger;
+  };
+
+  static double line(const Coeffs& c, const State& s, double x) { return s.af + c.k2 * (x - s.ax); }
+
+  static double force_at(const Coeffs& c, const State& s, double x) {
+    const double l = line(c, s, x);
+    return s.unloading ? std::max(l, 0.0) : std::max(0.0, std::min(l, c.k1 * x));  // Eq. (12)
+  }
+
+  // Move the path to overlap x (one monotone piece), return the force there.
+  static double advance(const Coeffs& c, State& s, double x) {
+    const bool up = x > s.xi, down = x < s.xi;
+    if (down && !s.unloading) {
+      s.unloading = true;
+      ++s.reversals;
+      if (s.phi > 0.0) { s.ax = s.xi; s.af = s.phi; }
+    } else if (up && s.unloading) {
+      s.unloading = false;
+      ++s.reversals;
+    }
+    const double nan = std::numeric_limits<double>::quiet_NaN();
+    const std::array<double, 2> kinks{
+        c.k2 != c.k1 ? (s.af - c.k2 * s.ax) / (c.k1 - c.k2) : nan,  // elastic line meets k1 xi
+        s.ax - s.af / c.k2};                                          // elastic line meets 0
+    const double dw = integrate_linear_pieces([&](double q) { return force_at(c, s, q); },
+                                              s.xi, x, kinks);
+    s.ledger.add(dw, up);
+    s.xi = x;
+    s.phi = force_at(c, s, x);
+    s.ledger.stored = 0.5 * s.phi * s.phi / c.k2;  // the elastic line down to zero force
+    if (s.phi <= 0.0) s.branch = Branch::force_free;
+    else if (s.unloading) s.branch = Branch::unloading;
+    else s.branch = line(c, s, x) < c.k1 * x ? Branch::reloading : Branch::loading;
+    return s.phi;
+  }
+
+  // A fresh path through (x, k1 x) of the virgin loading line (sliding, or a new spring).
+  static void restart_at(const Coeffs& c, State& s, double x) {
+    s.xi = x;
+    s.phi = c.k1 * x;
+    s.ax = s.af = 0.0;
+    s.unloading = false;
+    s.branch = x > 0 ? Branch::loading : Branch::none;
+    s.ledger.stored = 0.5 * s.phi * s.phi / c.k2;
+  }
+};
+
+struct Walton {
+  static constexpr const char* name = "walton";
+  static constexpr bool needs_rate = false;
+  static constexpr bool hysteretic = true;
+
+  // Slopes per unit effective mass (Eq. 24): k = kappa m_eff (normal), kappa m_t (tangential).
+  struct Params {
+    double k1n = 0, k2n = 0, k1t = 0, k2t = 0, mu = 0;
+
+    static Params calibrate(const ContactSpec& s, bool tangential = true) {
+      validate_common(s, tangential);
+      auto k1 = [&](double e) { const double w = pi * (1.0 + e) / (2.0 * s.t_c); return w * w; };
+      Params p;
+      p.k1n = k1(s.e_n);
+      p.k2n = p.k1n / (s.e_n * s.e_n);
+      p.k1t = k1(s.e_t);
+      p.k2t = p.k1t / (s.e_t * s.e_t);
+      p.mu = s.mu;
+      return p;
+    }
+  };
+
+  using NormalState = WaltonLaw::State;
+  using TangentialState = WaltonLaw::State;
+
+  static WaltonLaw::Coeffs normal_coeffs(const Params& p, double m_eff) {
+    return {p.k1n * m_eff, p.k2n * m_eff};
+  }
+
+  static double normal_force(const Params& p, NormalState& s, const NormalGeometry& g) {
+    return WaltonLaw::advance(normal_coeffs(p, g.m_eff), s, g.overlap);
+  }
+
+  static Vec3 tangential_force(const Params& p, TangentialState& s, TangentialGeometry& g,
+                               double normal_force) {
+    return ScalarTangential<WaltonLaw>::force({p.k1t * g.m_t, p.k2t * g.m_t}, s, g,
+                                              coulomb_limit(p.mu, normal_force));
+  }
+
+  // The plastic overlap: the force of the current unloading vanishes there.
+  static double release_overlap(const Params& p, const NormalState& s, double m_eff) {
+    if (!s.unloading) return 0.0;
+    return std::max(s.ax - s.af / (p.k2n * m_eff), 0.0);
+  }
+
+  // Stiffest slope is k(2a); velocity Verlet needs omega dt < 2 with omega^2 = k2/m_eff.
+  static double critical_time_step(const Params& p, bool tangential) {
+    double k = p.k2n;
+    if (tangential) k = std::max(k, p.k2t);
+    return 2.0 / std::sqrt(k);
+  }
+};
+
+}  // namespace dem

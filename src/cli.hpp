@@ -1,0 +1,109 @@
+// Command line and output helpers shared by the case programs. Every bad input ends in one
+// line "error: ..." naming the option and its allowed range, exit status 2, and nothing
+// written: cases validate everything before they create or touch their output folder.
+#pragma once
+
+#include <boost/program_options.hpp>
+#include <nlohmann/json.hpp>
+
+#include <chrono>
+#include <cmath>
+#include <cstdio>
+#include <filesystem>
+#include <fstream>
+#include <iostream>
+#include <string>
+
+#include "../models/common.hpp"
+
+namespace dem::cli {
+
+namespace po = boost::program_options;
+
+// The calibration options of Sec. III, shared by every case and model.
+inline void add_contact_options(po::options_description& d, ContactSpec& s, bool tangential) {
+  d.add_options()
+      ("e-n", po::value(&s.e_n)->default_value(s.e_n), "normal restitution e_n, 0 < e_n <= 1")
+      ("t-c", po::value(&s.t_c)->default_value(s.t_c), "single-contact duration t_c (s), > 0")
+      ("alpha", po::value(&s.alpha)->default_value(s.alpha),
+       "paper's model: k(2b)/k(1), 0 < alpha <= e_n^2 (ignored by the other models)");
+  if (tangential)
+    d.add_options()
+        ("e-t", po::value(&s.e_t)->default_value(s.e_t), "tangential restitution e_t, 0 < e_t <= 1")
+        ("mu", po::value(&s.mu)->default_value(s.mu), "Coulomb friction mu >= 0, or inf (sticky)")
+        ("alpha-t", po::value(&s.alpha_t), "paper's model, tangential alpha (default: --alpha)");
+}
+
+inline nlohmann::json spec_json(const ContactSpec& s, bool tangential) {
+  nlohmann::json j{{"e_n", s.e_n}, {"t_c", s.t_c}, {"alpha", s.alpha}};
+  if (tangential) {
+    j["e_t"] = s.e_t;
+    j["mu"] = std::isinf(s.mu) ? nlohmann::json("inf") : nlohmann::json(s.mu);
+    j["alpha_t"] = std::isnan(s.alpha_t) ? s.alpha : s.alpha_t;
+  }
+  return j;
+}
+
+// Parse; returns false when --help was asked (usage printed).
+inline bool parse(int argc, char** argv, const po::options_description& d) {
+  po::variables_map vm;
+  po::store(po::parse_command_line(argc, argv, d), vm);
+  if (vm.count("help")) {
+    std::cout << d << "\n";
+    return false;
+  }
+  po::notify(vm);
+  return true;
+}
+
+// Velocity Verlet is unstable beyond the model's limit; refuse rather than produce NaN.
+inline void check_time_step(double dt, double limit) {
+  require(std::isfinite(dt) && dt > 0 && dt < limit, "--dt", dt,
+          "0 < dt < " + std::to_string(limit) +
+              " s (velocity Verlet stability limit 2/omega of the model's stiffest branch)");
+}
+
+// Run a case body, turning every failure into one line on stderr and exit status 2.
+template <class Body>
+int run(Body&& body) {
+  try {
+    return body();
+  } catch (const po::error& e) {
+    std::cerr << "error: " << e.what() << " (see --help)\n";
+  } catch (const std::exception& e) {
+    std::cerr << "error: " << e.what() << "\n";
+  }
+  return 2;
+}
+
+// Output folder: created if missing; files inside are replaced one by one, never wiped.
+inline std::filesystem::path output_dir(const std::string& dir) {
+  std::filesystem::path p(dir);
+  std::filesystem::create_directories(p);
+  return p;
+}
+
+// Write through a temporary and rename, so a reader never sees half a file.
+inline void write_file_atomic(const std::filesystem::path& path, const std::string& text) {
+  const std::filesystem::path tmp = path.string() + ".tmp";
+  {
+    std::ofstream f(tmp);
+    if (!f) throw std::runtime_error("cannot write " + tmp.string());
+    f << text;
+    if (!f) throw std::runtime_error("cannot write " + tmp.string());
+  }
+  std::filesystem::rename(tmp, path);
+}
+
+inline void write_json(const std::filesystem::path& path, const nlohmann::json& j) {
+  write_file_atomic(path, j.dump(2) + "\n");
+}
+
+struct Stopwatch {
+  std::chrono::steady_clock::time_point t0 = std::chrono::steady_clock::now();
+  double seconds() const {
+    return std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  }
+};
+
+}  // namespace dem::cli
