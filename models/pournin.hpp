@@ -51,15 +51,17 @@ struct PourninLaw {
     int clamped;
   };
 
-  // Eqs. (26)-(27) from the point (xi, phi) with energy E.
+  // Eqs. (26)-(27) from the point (xi, phi) with energy E. A knee within round-off of xi
+  // (alpha = e^2 puts it there exactly) is taken as a drop to 2b, one within round-off of 0 as
+  // the chord, so the 2a slope stays finite.
   static Unloading plan(const Coeffs& c, double xi, double phi, double E) {
+    if (xi <= 0.0) return {0.0, c.k2b, 0.0, 0};
     const double den = phi - c.k2b * xi;  // >= 0: the path never goes below 2b
     const double num = phi * xi - 2.0 * c.e2 * E;
-    if (xi <= 0.0) return {0.0, c.k2b, 0.0, 0};
-    if (den <= 0.0 || num >= den * xi)  // knee beyond xi: drop to 2b
-      return {c.k2b * xi, c.k2b, xi, den > 0.0 && num > den * xi ? 1 : 0};
-    if (num <= 0.0) return {phi, phi / xi, 0.0, num < 0.0 ? 1 : 0};  // knee below 0: chord
-    const double xx = num / den;
+    const double xx = den > 0.0 ? num / den : xi;
+    const double eps = 1e-12 * xi;
+    if (xx >= xi - eps) return {c.k2b * xi, c.k2b, xi, xx > xi + eps ? 1 : 0};  // drop to 2b
+    if (xx <= eps) return {phi, phi / xi, 0.0, xx < -eps ? 1 : 0};            // chord to 0
     return {phi, (phi - c.k2b * xx) / (xi - xx), xx, 0};
   }
 
@@ -110,7 +112,7 @@ struct PourninLaw {
     s.phi = force_at(c, s, x);
     s.ledger.stored = stored(c, s);
     if (s.unloading) s.branch = x > s.xx ? Branch::unloading : Branch::final_elastic;
-    else s.branch = s.reversals == 0 ? Branch::loading : Branch::reloading;
+    else s.branch = s.xr == 0.0 && s.fr == 0.0 ? Branch::loading : Branch::reloading;
     return s.phi;
   }
 
