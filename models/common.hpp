@@ -81,6 +81,13 @@ struct ParameterError : std::invalid_argument {
   using std::invalid_argument::invalid_argument;
 };
 
+inline std::string fmt(double x) {
+  std::ostringstream s;
+  s.precision(6);
+  s << x;
+  return s.str();
+}
+
 // One-line message naming the option and its allowed range.
 inline void require(bool ok, const char* option, double value, const std::string& range) {
   if (ok) return;

@@ -144,11 +144,11 @@ struct Pournin {
       p.e2n = s.e_n * s.e_n;
       p.e2t = s.e_t * s.e_t;
       require(p.alpha > 0 && p.alpha <= p.e2n, "--alpha", p.alpha,
-              "0 < alpha <= e_n^2 = " + std::to_string(p.e2n) +
+              "0 < alpha <= e_n^2 = " + fmt(p.e2n) +
                   " (the paper's Eq. 30 prints 1 - e_n^2; see README)");
       if (tangential)
         require(p.alpha_t > 0 && p.alpha_t <= p.e2t, "--alpha-t", p.alpha_t,
-                "0 < alpha_t <= e_t^2 = " + std::to_string(p.e2t));
+                "0 < alpha_t <= e_t^2 = " + fmt(p.e2t));
       const double t1 = 0.5 * s.t_c, w = pi / (2.0 * t1);
       p.k1n = p.k1t = w * w;
       p.mu = s.mu;
@@ -181,6 +181,20 @@ struct Pournin {
   static double single_contact_k2a_ratio(double alpha, double e2) {
     return alpha < e2 ? (1.0 - 2.0 * alpha + alpha * e2) / (e2 - alpha) : 1.0;
   }
+  // Duration of a single normal contact. Eq. (28) fixes only the loading time t(1) = t_c/2;
+  // the unloading (2a, then 2b) takes another t_a + t_b, so a contact does not last t_c
+  // (README, "The paper's model: duration"). In units of 1/omega1, omega1 = sqrt(k1/m_eff):
+  //   t_a = acos(alpha (1-e^2)/(1-alpha)) / sqrt(b),  b = k2a/k1 (single contact)
+  //   t_b = atan(sqrt(alpha) r / sqrt(e^2 - alpha r^2)) / sqrt(alpha),  r = xi_x/xi_max
+  static double single_contact_duration(const Params& p) {
+    const double w1 = std::sqrt(p.k1n), a = p.alpha, e2 = p.e2n;
+    const double r = a < e2 ? (1.0 - e2) / (1.0 - a) : 1.0;
+    const double ta = a < e2 ? std::acos(a * (1.0 - e2) / (1.0 - a)) /
+                                   std::sqrt(single_contact_k2a_ratio(a, e2)) : 0.0;
+    const double tb = std::atan(std::sqrt(a) * r / std::sqrt(e2 - a * r * r)) / std::sqrt(a);
+    return (0.5 * pi + ta + tb) / w1;
+  }
+
   static double critical_time_step(const Params& p, bool tangential) {
     double k = p.k1n * std::max(1.0, single_contact_k2a_ratio(p.alpha, p.e2n));
     if (tangential) k = std::max(k, p.k1t * std::max(1.0, single_contact_k2a_ratio(p.alpha_t, p.e2t)));

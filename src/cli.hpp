@@ -56,13 +56,6 @@ inline bool parse(int argc, char** argv, const po::options_description& d) {
   return true;
 }
 
-// Velocity Verlet is unstable beyond the model's limit; refuse rather than produce NaN.
-inline void check_time_step(double dt, double limit) {
-  require(std::isfinite(dt) && dt > 0 && dt < limit, "--dt", dt,
-          "0 < dt < " + std::to_string(limit) +
-              " s (velocity Verlet stability limit 2/omega of the model's stiffest branch)");
-}
-
 // Run a case body, turning every failure into one line on stderr and exit status 2.
 template <class Body>
 int run(Body&& body) {

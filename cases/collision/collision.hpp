@@ -12,7 +12,7 @@
 // on that free flight (x = 0 at the start; at the end x is the overlap at which the model
 // stops pushing: 0, or Walton's plastic overlap). t_c is then not rounded to the step.
 //
-// The scene is placed so that the grains touch at t* = t_c/4 + 0.37 dt with their centres
+// The scene is placed so that the grains touch at t* = t_c/4 + phase dt with their centres
 // along x: the measured start can be checked against t*.
 #pragma once
 
@@ -33,6 +33,7 @@ struct Config {
   double density = 2500.0;  // kg/m^3
   double dt = 0.0;          // 0: t_c / 200
   bool wall = false;
+  double touch_phase = 0.37;  // where first touch falls between two steps (fraction of dt)
 };
 
 struct Result {
@@ -66,23 +67,21 @@ template <class Model>
 Result run(const Config& cfg) {
   const ContactSpec& sp = cfg.spec;
   const typename Model::Params params = Model::Params::calibrate(sp);
-  const double dt = cfg.dt > 0 ? cfg.dt : sp.t_c / 200.0;
+  const double dt = cfg.dt == 0.0 ? sp.t_c / 200.0 : cfg.dt;
   require(cfg.speed > 0 && std::isfinite(cfg.speed), "--speed", cfg.speed, "speed > 0 (m/s)");
   require(cfg.angle_deg >= 0 && cfg.angle_deg < 90, "--angle", cfg.angle_deg,
           "0 <= angle < 90 (degrees from the normal)");
   require(cfg.radius > 0 && std::isfinite(cfg.radius), "--radius", cfg.radius, "radius > 0 (m)");
   require(cfg.density > 0 && std::isfinite(cfg.density), "--density", cfg.density,
           "density > 0 (kg/m^3)");
-  require(std::isfinite(dt) && dt > 0 && dt < Model::critical_time_step(params, true), "--dt", dt,
-          "0 < dt < " + std::to_string(Model::critical_time_step(params, true)) +
-              " s (velocity Verlet stability limit of this model)");
+  check_time_step(dt, Model::critical_time_step(params, true));
 
   Simulator<Model, Scene> sim(params, dt);
   const double R = cfg.radius, m = cfg.density * 4.0 / 3.0 * pi * R * R * R;
   const double th = cfg.angle_deg * pi / 180.0;
   // Velocity of grain 2 relative to grain 1 (or to the wall), approaching along -x.
   const Vec3 v_rel(-cfg.speed * std::cos(th), cfg.speed * std::sin(th), 0.0);
-  const double t_touch = 0.25 * sp.t_c + 0.37 * dt;
+  const double t_touch = 0.25 * sp.t_c + cfg.touch_phase * dt;
   if (cfg.wall) {
     sim.walls.push_back(Wall{Vec3::Zero(), Vec3::UnitX(), 4 * R});
     sim.particles.add(Vec3(R, 0, 0) - t_touch * v_rel, R, m, v_rel);

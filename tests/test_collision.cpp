@@ -1,0 +1,161 @@
+// The single-contact experiment of Sec. III through the whole engine (cases/collision):
+// measured e_n, e_t, t_c against the calibration targets, and their convergence with dt.
+#define BOOST_TEST_MODULE collision
+#include <boost/test/unit_test.hpp>
+
+#include <iostream>
+
+#include "cases/collision/collision.hpp"
+#include "models/pournin.hpp"
+#include "models/viscoelastic.hpp"
+#include "models/walton.hpp"
+
+using namespace dem;
+
+namespace {
+
+collision::Config config(double dt_over_tc, bool wall, double angle, double mu) {
+  collision::Config c;
+  c.spec.e_n = 0.9;
+  c.spec.e_t = 0.7;  // <= e_n: Walton's tangential force then ends before its normal overlap
+  c.spec.t_c = 1e-4;
+  c.spec.mu = mu;
+  c.spec.alpha = 0.5;
+  c.spec.alpha_t = 0.4;  // <= e_t^2
+  c.speed = 0.2;
+  c.angle_deg = angle;
+  c.wall = wall;
+  c.dt = dt_over_tc * c.spec.t_c;
+  return c;
+}
+
+// Tolerances, derived from the time step.
+// (1) Velocity Verlet's error on a contact whose force is continuous in time is of order
+//     (omega dt)^2, omega = pi/t_c: the phase error of a harmonic half-period is
+//     (omega dt)^2/24, switching the contact on and off between samples adds errors of that
+//     order. We allow (omega dt)^2/2.
+// (2) The viscoelastic force is not continuous: the dashpot jumps from 0 to c v at first touch
+//     and from c xi' to 0 at the end. Velocity Verlet applies the jump as if it happened at the
+//     sample, up to dt/2 from where it happens: each jump changes the velocity by up to
+//     (c/m) v dt/2. With c/m = -2 ln(e)/t_c this bounds the error of e by
+//     -ln(e) (1 + e) dt/t_c: first order, with a coefficient that depends on where the events
+//     fall between samples. t_c, measured on the free flights, stays second order.
+double continuous(double h) { return 0.5 * (pi * h) * (pi * h); }
+double with_jumps(double e, double h) { return -std::log(e) * (1 + e) * h + continuous(h); }
+
+// Observed order on the error envelope. The hysteretic laws see the overlap only at the steps
+// and take the reversal at the last sample before the maximum, so their O(dt^2) error depends
+// on where the maximum falls between two samples; the dashpot jumps make the viscoelastic
+// error depend on where first touch and separation fall. (With t_c/dt an integer both fall at
+// the same place, their first-order errors cancel and the dashpot looks second order: it is
+// not.) For each octave [h, 2h) we take the largest error over 16 step sizes, each with its own
+// position of first touch (golden-ratio sequence), and fit the order of these envelopes by
+// least squares over h = t_c/50 ... t_c/800.
+template <class Quantity, class Bound>
+void check_convergence(const std::string& what, double order, Bound bound, Quantity err) {
+  std::vector<double> lh, le;
+  std::cout << what << ": error envelope";
+  for (double h : {1.0 / 50, 1.0 / 100, 1.0 / 200, 1.0 / 400, 1.0 / 800}) {
+    double e = 0;
+    for (int j = 0; j < 16; ++j) {
+      const double hj = h * (1.0 + j / 16.0), phase = std::fmod(0.5 + 0.6180339887 * j, 1.0);
+      const double ej = std::abs(err(hj, phase));
+      BOOST_TEST_INFO(what << " at dt = t_c * " << hj << ", touch phase " << phase);
+      BOOST_CHECK_LE(ej, bound(hj));
+      e = std::max(e, ej);
+    }
+    lh.push_back(std::log(h));
+    le.push_back(std::log(e));
+    std::cout << " " << e;
+  }
+  const double n = lh.size();
+  double sx = 0, sy = 0, sxx = 0, sxy = 0;
+  for (std::size_t k = 0; k < lh.size(); ++k) {
+    sx += lh[k]; sy += le[k]; sxx += lh[k] * lh[k]; sxy += lh[k] * le[k];
+  }
+  const double p = (n * sxy - sx * sy) / (n * sxx - sx * sx);
+  std::cout << "  (observed order " << p << ")\n";
+  BOOST_TEST_INFO(what << ": observed order " << p);
+  BOOST_CHECK(std::abs(p - order) < 0.3);
+}
+
+collision::Config config(double dt_over_tc, double phase, bool wall, double angle, double mu) {
+  collision::Config c = config(dt_over_tc, wall, angle, mu);
+  c.touch_phase = phase;
+  return c;
+}
+
+}  // namespace
+
+using LinearModels = std::tuple<Viscoelastic, Walton>;
+
+BOOST_AUTO_TEST_CASE_TEMPLATE(normal_restitution_and_duration, Model, LinearModels) {
+  const std::string name = Model::name;
+  const bool jumps = std::is_same_v<Model, Viscoelastic>;
+  for (bool wall : {false, true}) {
+    const std::string what = name + (wall ? " wall" : "");
+    check_convergence(what + " e_n", jumps ? 1 : 2,
+                      [&](double h) { return jumps ? with_jumps(0.9, h) : continuous(h); },
+                      [&](double h, double ph) { return collision::run<Model>(config(h, ph, wall, 0, 0.5)).e_n - 0.9; });
+    check_convergence(what + " t_c", 2, continuous, [&](double h, double ph) {
+      return collision::run<Model>(config(h, ph, wall, 0, 0.5)).t_c / 1e-4 - 1.0;
+    });
+  }
+}
+
+// A sticky oblique impact on a wall: the wall keeps u_n fixed, so Eq. (20) holds exactly and
+// e_t must come out as calibrated. Sticky means Eq. (7) without Coulomb (Sec. III): mu = inf
+// for the viscoelastic model, whose normal force turns tensile at the end of the contact, where
+// any finite mu would allow no tangential force. Walton's forces end together, a large mu
+// never binds while they act and cuts the tangential spring once the normal force is gone.
+BOOST_AUTO_TEST_CASE_TEMPLATE(tangential_restitution_sticky_wall, Model, LinearModels) {
+  const bool jumps = std::is_same_v<Model, Viscoelastic>;
+  const double mu = jumps ? std::numeric_limits<double>::infinity() : 1e3;
+  check_convergence(std::string(Model::name) + " wall e_t", jumps ? 1 : 2,
+                    [&](double h) { return jumps ? with_jumps(0.7, h) : continuous(h); },
+                    [&](double h, double ph) { return collision::run<Model>(config(h, ph, true, 35, mu)).e_t - 0.7; });
+}
+
+// The paper's model: a single contact gives back e_n^2 of the energy brought (Eqs. 26-27), so
+// the grains lose 1 - e_n^2 of their normal kinetic energy; checked to 1e-3 as required, and
+// converging. Its duration is not t_c but the t_c/2 + t_a + t_b derived in pournin.hpp.
+BOOST_AUTO_TEST_CASE(pournin_single_contact) {
+  const auto r = collision::run<Pournin>(config(1.0 / 200, false, 0, 0.5));
+  BOOST_CHECK_SMALL(r.ke_loss_normal - (1 - 0.81), 1e-3);
+  BOOST_CHECK_CLOSE_FRACTION(r.normal.dissipated() / r.normal.work_in, 1 - 0.81, 1e-9);
+  const Pournin::Params p = Pournin::Params::calibrate(config(0.01, false, 0, 0.5).spec);
+  const double t_exact = Pournin::single_contact_duration(p);
+  BOOST_CHECK_GT(t_exact, 1.02e-4);  // longer than t_c
+  check_convergence("pournin e_n", 2, continuous, [&](double h, double ph) {
+    return collision::run<Pournin>(config(h, ph, false, 0, 0.5)).e_n - 0.9;
+  });
+  check_convergence("pournin duration", 2, continuous, [&](double h, double ph) {
+    return collision::run<Pournin>(config(h, ph, false, 0, 0.5)).t_c / t_exact - 1.0;
+  });
+}
+
+// The start of the contact is found on the free flight before it: exact, not rounded to dt.
+BOOST_AUTO_TEST_CASE(contact_start_is_located_within_the_step) {
+  for (bool wall : {false, true}) {
+    const auto r = collision::run<Walton>(config(1.0 / 37, wall, 20, 0.5));
+    BOOST_CHECK_SMALL(r.t_start - r.t_touch, 1e-12 * 1e-4);
+  }
+}
+
+// Sliding through the whole contact (grazing impact, small mu): every step the tangential
+// force is mu phi_n, so the tangential impulse is mu times the normal impulse. For the two
+// models whose normal force is never tensile, Delta v_t = mu Delta v_n to round-off.
+using HysteresisModels = std::tuple<Walton, Pournin>;
+BOOST_AUTO_TEST_CASE_TEMPLATE(coulomb_sliding_impulse, Model, HysteresisModels) {
+  const double mu = 0.1, th = 80 * pi / 180, v = 0.2;
+  auto cfg = config(1.0 / 200, true, 80, mu);
+  const auto r = collision::run<Model>(cfg);
+  BOOST_CHECK(r.slid);
+  // Translational velocities after, from e_n and e_t (wall: u_n fixed, spin adds R w to v_c).
+  // Recompute directly instead: normal impulse per mass (1 + e_n) v cos th.
+  const double dvn = (1 + r.e_n) * v * std::cos(th);
+  // e_t measures the contact-point velocity; with sliding the contact point tangential speed
+  // falls by mu dvn (1 + m R^2/I) = 3.5 mu dvn for a solid sphere.
+  const double vt0 = v * std::sin(th), vt1 = -r.e_t * vt0;
+  BOOST_CHECK_CLOSE_FRACTION(vt0 - vt1, 3.5 * mu * dvn, 1e-9);
+}
