@@ -30,7 +30,8 @@ set(DEM_MODELS
   walton:Walton
   pournin:Pournin)
 set(DEM_CASES
-  collision)
+  collision
+  column)
 
 foreach(model ${DEM_MODELS})
   string(REPLACE ":" ";" parts ${model})

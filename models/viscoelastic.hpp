@@ -42,12 +42,14 @@ struct Viscoelastic {
 
   struct NormalState {
     double xi = 0, phi = 0;  // last sample, for the trapezoid of the ledger
+    bool fresh = true;       // not evaluated yet
     bool unloading = false;
     int reversals = 0;
     Ledger ledger;
   };
   struct TangentialState {
     Vec3 phi = Vec3::Zero();
+    bool fresh = true;
     Branch branch = Branch::none;  // sliding while on the Coulomb limit
     Ledger ledger;
   };
@@ -55,6 +57,8 @@ struct Viscoelastic {
   static double normal_force(const Params& p, NormalState& s, const NormalGeometry& g) {
     const double k = p.kn * g.m_eff, c = p.cn * g.m_eff;
     const double phi = k * g.overlap + c * g.rate;
+    if (s.fresh) s.phi = c * g.rate;  // first touch: the path starts at (0, c xi'), the dashpot's jump
+    s.fresh = false;
     const bool up = g.overlap > s.xi, down = g.overlap < s.xi;
     if ((up && s.unloading) || (down && !s.unloading)) { s.unloading = down; ++s.reversals; }
     s.ledger.add(0.5 * (s.phi + phi) * (g.overlap - s.xi), up);
@@ -72,6 +76,8 @@ struct Viscoelastic {
     const Vec3 old = g.overlap - g.increment;
     const bool loading = g.overlap.squaredNorm() > old.squaredNorm();
     Vec3 f = k * g.overlap + c * g.rate;
+    if (s.fresh) s.phi = c * g.rate;  // first touch, as in the normal direction
+    s.fresh = false;
     const double limit = coulomb_limit(p.mu, normal_force), fn = f.norm();
     const bool sliding = fn > limit;
     s.branch = sliding ? Branch::sliding : Branch::none;

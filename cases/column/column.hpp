@@ -1,0 +1,181 @@
+// Case "column": the bead column of Sec. IV.A (Fig. 3), the paper's multiparticle experiment.
+//
+// n identical beads stacked above a fixed plate, no gravity, all falling at v_i < 0, with a gap
+// l_i between neighbours and between the lowest bead and the plate. Contacts are numbered from
+// the plate: contact 1 is plate/bead 1, contact k is bead k-1/bead k. The beads move along the
+// vertical only, so the scene compiles out rotation, tangential forces and the neighbour
+// search (bead k can only touch bead k-1).
+//
+// The run stops when no contact can occur any more: no contact force acts and every gap
+// opens (each bead faster upwards than the one below it, the lowest one moving up). Then
+//   epsilon = final kinetic energy / initial kinetic energy.
+//
+// Energy per contact, as the paper counts it (Sec. VI):
+//   work_in        work of the contact force in all loading and reloading phases
+//   work_returned  work given back in the unloading phases
+//   dissipated     work_in - work_returned (the area enclosed by the force-overlap path)
+//   net_at_last_unloading  work_in - work_returned when the last unloading began: the other
+//                  reading of "energy brought" (Fig. 7; README)
+// These follow each model's own force-overlap path exactly. Separately, the simulator's energy
+// ledger books the work the integrator actually transferred: energy_balance_error
+// = (KE_i - KE_f - sum of that work)/KE_i checks that no force escapes the accounting, and
+// path_balance_error = (KE_i - KE_f - sum of path dissipation)/KE_i is velocity Verlet's
+// energy error, O(dt^2).
+#pragma once
+
+#include <cmath>
+#include <map>
+#include <stdexcept>
+#include <vector>
+
+#include "../../models/common.hpp"
+#include "../../src/integrator.hpp"
+#include "../../src/simulator.hpp"
+
+namespace dem::column {
+
+struct Config {
+  int beads = 10;
+  double mass = 0.188;    // kg
+  double radius = 0.018;  // m
+  double v0 = -0.2;       // m/s, < 0
+  double gap = 0.0;       // l_i, m
+  ContactSpec spec{0.9, 0.9, 1e-4, 0.5, 0.5};
+  double dt = 0.0;        // 0: t_c / 200
+  std::vector<int> record;  // contacts whose force-overlap path is kept
+};
+
+struct ContactSummary {
+  int index = 0;
+  double work_in = 0, work_returned = 0, dissipated = 0, net_at_last_unloading = 0;
+  double dissipated_discrete = 0;  // the integrator's account
+  int reversals = 0, episodes = 0, clamped = 0;
+};
+
+struct PathPoint {
+  int contact;
+  double time, overlap, force;
+};
+
+struct Result {
+  double epsilon = 0, ke_initial = 0, ke_final = 0;
+  double energy_balance_error = 0, path_balance_error = 0;
+  double end_time = 0;
+  long steps = 0;
+  double dt = 0;
+  std::vector<ContactSummary> contacts;  // index 1 (plate) .. n (top)
+  std::vector<PathPoint> paths;
+};
+
+struct Scene : SceneTraits {
+  static constexpr bool rotation = false;
+  static constexpr bool tangential = false;
+  static constexpr bool walls = true;
+  static constexpr bool energy_ledger = true;
+  using Neighbours = Chain;
+};
+
+template <class Model>
+using ColumnSimulator = Simulator<Model, Scene>;
+
+inline void validate(const Config& c) {
+  require(c.beads >= 1 && c.beads <= 100000, "--beads", c.beads, "1 <= beads <= 100000");
+  require(c.mass > 0 && std::isfinite(c.mass), "--mass", c.mass, "mass > 0 (kg)");
+  require(c.radius > 0 && std::isfinite(c.radius), "--radius", c.radius, "radius > 0 (m)");
+  require(c.v0 < 0 && std::isfinite(c.v0), "--v0", c.v0, "v0 < 0 (m/s, falling)");
+  require(c.gap >= 0 && std::isfinite(c.gap), "--gap", c.gap, "gap >= 0 (m)");
+  for (int k : c.record)
+    require(k >= 1 && k <= c.beads, "--record", k, "contact indices 1 .. beads");
+}
+
+// Set up the stack; `hook(sim)` is called after every step (output, observers).
+template <class Model, class Hook>
+Result run(const Config& cfg, Hook&& hook) {
+  validate(cfg);
+  const typename Model::Params params = Model::Params::calibrate(cfg.spec, false);
+  const double dt = cfg.dt == 0.0 ? cfg.spec.t_c / 200.0 : cfg.dt;
+  check_time_step(dt, Model::critical_time_step(params, false));
+
+  ColumnSimulator<Model> sim(params, dt);
+  const double R = cfg.radius, l = cfg.gap;
+  sim.walls.push_back(Wall{Vec3::Zero(), Vec3::UnitZ(), 4 * R});
+  for (int k = 0; k < cfg.beads; ++k)
+    sim.particles.add(Vec3(0, 0, R + l + k * (2 * R + l)), R, cfg.mass, Vec3(0, 0, cfg.v0));
+
+  const int n = cfg.beads;
+  Result res;
+  res.dt = dt;
+  res.contacts.resize(n);
+  for (int k = 0; k < n; ++k) res.contacts[k].index = k + 1;
+  // Per contact: last overlap and ledger, to catch the start of each unloading.
+  struct Track { double overlap = 0, net = 0, net_last = 0; bool unloading = false; };
+  std::vector<Track> track(n);
+  std::vector<char> recorded(n + 1, 0);
+  for (int k : cfg.record) recorded[k] = 1;
+
+  auto index_of = [](const auto& c, bool wall) { return wall ? 1 : int(c.j) + 1; };
+  auto book_closed = [&](const auto& c, bool wall) {
+    const int k = index_of(c, wall);
+    ContactSummary& s = res.contacts[k - 1];
+    const Ledger& L = c.normal.ledger;
+    s.work_in += L.work_in;
+    s.work_returned += L.work_returned;
+    s.dissipated += L.work_in - L.work_returned;
+    s.net_at_last_unloading += track[k - 1].unloading ? track[k - 1].net_last : L.work_in - L.work_returned;
+    s.dissipated_discrete += c.work;
+    s.reversals += c.normal.reversals;
+    s.episodes += 1;
+    if constexpr (requires { c.normal.clamped; }) s.clamped += c.normal.clamped;
+    track[k - 1] = Track{};
+  };
+  auto observe = [&](const auto& c, bool wall) {
+    const int k = index_of(c, wall);
+    Track& t = track[k - 1];
+    const double net = c.normal.ledger.work_in - c.normal.ledger.work_returned;
+    if (c.overlap < t.overlap && !t.unloading) { t.unloading = true; t.net_last = t.net; }
+    else if (c.overlap > t.overlap) t.unloading = false;
+    t.overlap = c.overlap;
+    t.net = net;
+    if (recorded[k]) res.paths.push_back({k, sim.time, c.overlap, c.normal_force});
+  };
+
+  res.ke_initial = sim.kinetic_energy();
+  const double t_max = 2000.0 * cfg.spec.t_c + 50.0 * n * (l + 2 * R) / -cfg.v0;
+  for (;;) {
+    sim.step();
+    for (const auto& c : sim.closed_wall_contacts()) book_closed(c, true);
+    for (const auto& c : sim.closed_pairs()) book_closed(c, false);
+    bool forces = false;
+    for (const auto& c : sim.wall_contacts()) { observe(c, true); forces |= c.normal_force != 0.0; }
+    for (const auto& c : sim.pair_contacts()) { observe(c, false); forces |= c.normal_force != 0.0; }
+    hook(sim);
+    if (!forces) {
+      bool opening = sim.particles.v[0].z() > 0;
+      for (int k = 1; k < n && opening; ++k)
+        opening = sim.particles.v[k].z() > sim.particles.v[k - 1].z();
+      if (opening) break;
+    }
+    if (sim.time > t_max)
+      throw std::runtime_error("the column did not come apart within " + fmt(t_max) + " s");
+  }
+  // Contacts still overlapping without force (Walton's plastic overlap): their path is over.
+  for (const auto& c : sim.wall_contacts()) book_closed(c, true);
+  for (const auto& c : sim.pair_contacts()) book_closed(c, false);
+
+  res.ke_final = sim.kinetic_energy();
+  res.epsilon = res.ke_final / res.ke_initial;
+  double path = 0;
+  for (const auto& s : res.contacts) path += s.dissipated;
+  res.energy_balance_error = (res.ke_initial - res.ke_final - sim.contact_work()) / res.ke_initial;
+  res.path_balance_error = (res.ke_initial - res.ke_final - path) / res.ke_initial;
+  res.end_time = sim.time;
+  res.steps = sim.steps;
+  return res;
+}
+
+template <class Model>
+Result run(const Config& cfg) {
+  return run<Model>(cfg, [](const auto&) {});
+}
+
+}  // namespace dem::column
