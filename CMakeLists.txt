@@ -31,7 +31,8 @@ set(DEM_MODELS
   pournin:Pournin)
 set(DEM_CASES
   collision
-  column)
+  column
+  bead_on_plane)
 
 foreach(model ${DEM_MODELS})
   string(REPLACE ":" ";" parts ${model})

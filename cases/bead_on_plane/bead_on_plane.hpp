@@ -1,0 +1,125 @@
+// Case "bead_on_plane": Fig. 6. One bead under gravity, initially tangent to a horizontal
+// plane and at rest, sinks into the plane until the contact force carries its weight.
+//
+// What each model does here (derivations in the README, "The bead on a plane"):
+//  - viscoelastic: the damped oscillator m xi'' + c xi' + k xi = m g from xi = xi' = 0, so
+//      xi(t) = (mg/k) [1 - exp(-g t)(cos w t + (g/w) sin w t)],  g = c/2m, w^2 = k/m - g^2,
+//    never leaving the contact, settling at mg/k;
+//  - Walton: loading along k1 to xi_1 = 2mg/k1 (force 2mg), then the bead oscillates for ever
+//    on the elastic line of slope k2 between xi_1 - 2mg/k2 (force 0) and xi_1 (force 2mg):
+//    that line is elastic, nothing is dissipated, the bead never settles;
+//  - the paper's model: every reversal dissipates, the bead settles after a time t_e that
+//    depends on alpha.
+// t_e is the time after which |phi/(mg) - 1| stays below --tolerance for the rest of the run.
+#pragma once
+
+#include <cmath>
+#include <limits>
+#include <vector>
+
+#include "../../models/common.hpp"
+#include "../../src/integrator.hpp"
+#include "../../src/simulator.hpp"
+
+namespace dem::bead_on_plane {
+
+struct Config {
+  double mass = 0.188, radius = 0.018, g = 9.81;
+  ContactSpec spec{0.9, 0.9, 1e-4, 0.5, 0.5};
+  double dt = 0.0;          // 0: t_c / 200
+  double duration = 0.05;   // s of simulated time (500 t_c by default)
+  double tolerance = 1e-3;  // on |phi/(mg) - 1|
+  int sample_every = 1;     // keep every n-th step of the overlap history
+};
+
+struct Sample {
+  double time, overlap, force;
+};
+
+struct Result {
+  bool settled = false;
+  double t_e = std::numeric_limits<double>::quiet_NaN();
+  double final_overlap = 0, final_force_over_weight = 0;
+  // Over the last 10% of the run: mean overlap and peak-to-peak range of overlap and force.
+  double late_mean_overlap = 0, late_overlap_range = 0, late_force_range = 0;
+  double energy_balance_error = 0;  // with gravity's work
+  int reversals = 0, clamped = 0;
+  long steps = 0;
+  double dt = 0;
+  std::vector<Sample> history;
+};
+
+struct Scene : SceneTraits {
+  static constexpr bool rotation = false;
+  static constexpr bool tangential = false;
+  static constexpr bool gravity = true;
+  static constexpr bool walls = true;
+  static constexpr bool energy_ledger = true;
+  using Neighbours = NoPairs;
+};
+
+inline void validate(const Config& c) {
+  require(c.mass > 0 && std::isfinite(c.mass), "--mass", c.mass, "mass > 0 (kg)");
+  require(c.radius > 0 && std::isfinite(c.radius), "--radius", c.radius, "radius > 0 (m)");
+  require(c.g > 0 && std::isfinite(c.g), "--gravity", c.g, "gravity > 0 (m/s^2)");
+  require(c.duration > 0 && std::isfinite(c.duration), "--duration", c.duration, "duration > 0 (s)");
+  require(c.tolerance > 0 && c.tolerance < 1, "--tolerance", c.tolerance, "0 < tolerance < 1");
+  require(c.sample_every >= 1, "--sample-every", c.sample_every, "sample_every >= 1");
+}
+
+template <class Model, class Hook>
+Result run(const Config& cfg, Hook&& hook) {
+  validate(cfg);
+  const typename Model::Params params = Model::Params::calibrate(cfg.spec, false);
+  const double dt = cfg.dt == 0.0 ? cfg.spec.t_c / 200.0 : cfg.dt;
+  check_time_step(dt, Model::critical_time_step(params, false));
+
+  Simulator<Model, Scene> sim(params, dt);
+  sim.gravity = Vec3(0, 0, -cfg.g);
+  sim.walls.push_back(Wall{Vec3::Zero(), Vec3::UnitZ(), 3 * cfg.radius});
+  sim.particles.add(Vec3(0, 0, cfg.radius), cfg.radius, cfg.mass);
+
+  Result res;
+  res.dt = dt;
+  const double weight = cfg.mass * cfg.g;
+  const long n = static_cast<long>(std::ceil(cfg.duration / dt));
+  const long late = n - n / 10;
+  double last_violation = 0.0;
+  double lo_x = 1e300, hi_x = -1e300, lo_f = 1e300, hi_f = -1e300, sum_x = 0;
+  for (long k = 1; k <= n; ++k) {
+    sim.step();
+    hook(sim);
+    const auto& cs = sim.wall_contacts();
+    const double xi = cs.empty() ? 0.0 : cs[0].overlap, phi = cs.empty() ? 0.0 : cs[0].normal_force;
+    if (std::abs(phi / weight - 1.0) > cfg.tolerance) last_violation = sim.time;
+    if (k % cfg.sample_every == 0) res.history.push_back({sim.time, xi, phi});
+    if (k > late) {
+      lo_x = std::min(lo_x, xi); hi_x = std::max(hi_x, xi); sum_x += xi;
+      lo_f = std::min(lo_f, phi); hi_f = std::max(hi_f, phi);
+    }
+    if (!cs.empty()) {
+      res.reversals = cs[0].normal.reversals;
+      if constexpr (requires { cs[0].normal.clamped; }) res.clamped = cs[0].normal.clamped;
+    }
+    res.final_overlap = xi;
+    res.final_force_over_weight = phi / weight;
+  }
+  res.settled = last_violation < 0.9 * sim.time;  // held for the last 10% at least
+  if (res.settled) res.t_e = last_violation;
+  res.late_mean_overlap = sum_x / double(n - late);
+  res.late_overlap_range = hi_x - lo_x;
+  res.late_force_range = (hi_f - lo_f) / weight;
+  // Gravity's work = kinetic energy + work done on the contact (energy ledger), relative to
+  // the potential energy released, m g xi.
+  res.energy_balance_error =
+      (sim.gravity_work() - sim.kinetic_energy() - sim.contact_work()) / (weight * res.final_overlap + 1e-300);
+  res.steps = sim.steps;
+  return res;
+}
+
+template <class Model>
+Result run(const Config& cfg) {
+  return run<Model>(cfg, [](const auto&) {});
+}
+
+}  // namespace dem::bead_on_plane
