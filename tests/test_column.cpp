@@ -1,0 +1,108 @@
+// The bead column of Sec. IV through the engine (cases/column).
+#define BOOST_TEST_MODULE column
+#include <boost/test/unit_test.hpp>
+
+#include "cases/column/column.hpp"
+#include "models/pournin.hpp"
+#include "models/viscoelastic.hpp"
+#include "models/walton.hpp"
+
+using namespace dem;
+using Models = std::tuple<Viscoelastic, Walton, Pournin>;
+
+namespace {
+column::Config config(double gap) {
+  column::Config c;  // the paper's defaults: 10 beads, 0.188 kg, v0 = -0.2 m/s, e_n = 0.9
+  c.gap = gap;
+  return c;
+}
+}  // namespace
+
+// At l_i = 5e-4 m every contact is a single contact (one loading, one unloading per episode):
+// each dissipates 1 - e_n^2 of the energy brought. The hysteretic laws do so by construction of
+// their paths (Walton: e^2 = k1/k2 whatever the maximum; Eqs. 26-27), to round-off. The
+// viscoelastic path is a sampled dashpot with jumps at touch and release, whose restitution
+// error is at most -ln(e)(1+e) dt/t_c (tests/test_collision.cpp); 1 - e^2 then moves by at
+// most 2 e times that.
+BOOST_AUTO_TEST_CASE_TEMPLATE(single_contacts_dissipate_one_minus_e2, Model, Models) {
+  const auto r = column::run<Model>(config(5e-4));
+  const double e = 0.9, h = 1.0 / 200;
+  const double tol = std::is_same_v<Model, Viscoelastic> ? 2 * e * (-std::log(e) * (1 + e) * h) : 1e-9;
+  for (const auto& c : r.contacts) {
+    BOOST_TEST_INFO("contact " << c.index);
+    BOOST_CHECK_GE(c.episodes, 1);
+    BOOST_CHECK_EQUAL(c.reversals, c.episodes);  // single contacts
+    BOOST_CHECK_SMALL(c.dissipated / c.work_in - (1 - e * e), tol);
+  }
+}
+
+// The energy ledger closes: every joule the grains lose is booked on a contact.
+BOOST_AUTO_TEST_CASE_TEMPLATE(energy_balance_closes, Model, Models) {
+  for (double gap : {0.0, 1e-6, 2e-5, 5e-4}) {
+    const auto r = column::run<Model>(config(gap));
+    BOOST_TEST_INFO("gap " << gap);
+    BOOST_CHECK_SMALL(r.energy_balance_error, 1e-8);
+    BOOST_CHECK(r.epsilon > 0 && r.epsilon < 1);
+  }
+}
+
+// Sec. IV.B: epsilon depends on l_i/(|v_i| t_c) only. All three models have stiffnesses
+// m/t_c^2 and dampings m/t_c: in units of t_c and |v_i| t_c the equations are the same, and so
+// are the discrete ones when dt/t_c is kept. What is left is round-off, amplified over 1e4 to
+// 1e5 steps: we allow 1e-9. The ratios put no contact opening exactly on a step (at a ratio
+// that is a multiple of dt/t_c the overlap there is zero up to round-off, and the dashpot's
+// jump then opens the contact one step earlier or later depending on the last bit).
+BOOST_AUTO_TEST_CASE_TEMPLATE(epsilon_depends_on_gap_ratio_only, Model, Models) {
+  for (double ratio : {0.0, 0.0513, 2.0137}) {
+    double ref = -1;
+    for (auto [v0, t_c] : {std::pair{-0.2, 1e-4}, std::pair{-1.7, 3e-5}, std::pair{-0.01, 2e-3}}) {
+      column::Config c = config(ratio * -v0 * t_c);
+      c.v0 = v0;
+      c.spec.t_c = t_c;
+      c.radius = 0.02;
+      const double eps = column::run<Model>(c).epsilon;
+      if (ref < 0) ref = eps;
+      BOOST_TEST_INFO("ratio " << ratio << ", v0 " << v0 << ", t_c " << t_c);
+      BOOST_CHECK_CLOSE_FRACTION(eps, ref, 1e-9);
+    }
+  }
+}
+
+// The model's own account of dissipation (force-overlap areas) and the energy the grains lost
+// differ by velocity Verlet's energy error: at each reversal the law takes the last sample
+// before the maximum, when the grains still hold up to (omega dt)^2 of the contact's energy
+// as kinetic energy; kinks of the path add errors of the same order. So the error is at most
+// (omega dt)^2 of all the work brought, omega = pi/t_c. (Its order, erratic because it depends
+// on where maxima fall between samples, is measured on single collisions in test_collision.)
+BOOST_AUTO_TEST_CASE_TEMPLATE(path_energy_error_is_bounded_by_dt2, Model, Models) {
+  for (double gap : {0.0, 5e-4})
+    for (double h : {1.0 / 100, 1.0 / 200, 1.0 / 400}) {
+      column::Config c = config(gap);
+      c.dt = h * c.spec.t_c;
+      const auto r = column::run<Model>(c);
+      double brought = 0;
+      for (const auto& k : r.contacts) brought += k.work_in;
+      double bound = (pi * h) * (pi * h) * brought / r.ke_initial;
+      if (std::is_same_v<Model, Viscoelastic>)  // plus its dashpot jumps: first order
+        bound += 2 * 0.9 * (-std::log(0.9) * 1.9 * h) * brought / r.ke_initial;
+      BOOST_TEST_INFO("gap " << gap << ", dt = t_c * " << h);
+      BOOST_CHECK_LE(std::abs(r.path_balance_error), bound);
+    }
+}
+
+BOOST_AUTO_TEST_CASE(bad_column_input_is_refused) {
+  auto refused = [](column::Config c, const char* opt) {
+    try { column::run<Pournin>(c); } catch (const ParameterError& e) {
+      BOOST_CHECK(std::string(e.what()).find(opt) == 0);
+      return;
+    }
+    BOOST_ERROR(std::string("accepted bad ") + opt);
+  };
+  column::Config c = config(0);
+  c.v0 = 0.1; refused(c, "--v0");
+  c = config(-1e-3); refused(c, "--gap");
+  c = config(0); c.beads = 0; refused(c, "--beads");
+  c = config(0); c.record = {11}; refused(c, "--record");
+  c = config(0); c.spec.alpha = 0.9; refused(c, "--alpha");
+  c = config(0); c.dt = 1e-3; refused(c, "--dt");
+}
