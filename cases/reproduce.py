@@ -218,12 +218,13 @@ def main():
                "when the knee of Eq. (27) lies in [0, xi]; against the gross work the ratio is (1 - e_n^2)(1 - "
                "R_before/W) < 1 - e_n^2 as soon as an earlier unloading gave back R_before > 0 (README, "
                "\"Energy brought\").", "",
-               "| model | gap | min..max gross | min..max net at last unloading | clamped unloadings |", "|---|---|---|---|---|"]
+               "| model | gap | min..max gross | min..max net at last unloading | unloadings with the knee below 0 / beyond xi |", "|---|---|---|---|---|"]
     for gap, s in ((0.0, s0), (5e-4, s5)):
         for m in MODELS:
             g, n = ratio_stats(s, m, "work_in"), ratio_stats(s, m, "net_at_last_unloading")
-            cl = sum(c["clamped_unloadings"] for c in s[m]["contacts"])
-            report.append(f"| {m} | {gap:g} | {g[0]:.4f} .. {g[1]:.4f} | {n[0]:.4f} .. {n[1]:.4f} | {cl} |")
+            ch = sum(c["clamped_chord"] for c in s[m]["contacts"])
+            dr = sum(c["clamped_drop"] for c in s[m]["contacts"])
+            report.append(f"| {m} | {gap:g} | {g[0]:.4f} .. {g[1]:.4f} | {n[0]:.4f} .. {n[1]:.4f} | {ch} / {dr} |")
     report += ["", "## Fig. 8: energy dissipated at each contact", "", "![Fig. 8](fig8_dissipated.png)", "",
                "| model | total dissipated, l_i = 0 (mJ) | total, l_i = 5e-4 m (mJ) | energy balance error (0 / 5e-4) |", "|---|---|---|---|"]
     for m in MODELS:
@@ -268,6 +269,7 @@ def main():
     g0 = ratio_stats(s0, "pournin", "work_in")
     n0 = ratio_stats(s0, "pournin", "net_at_last_unloading")
     ok_net = sum(1 for c in s0["pournin"]["contacts"] if abs(c["dissipated"] / c["net_at_last_unloading"] - (1 - EN ** 2)) < 1e-6)
+    chords = sum(c["clamped_chord"] for c in s0["pournin"]["contacts"])
     off_unclamped = sum(1 for c in s0["pournin"]["contacts"]
                         if abs(c["dissipated"] / c["net_at_last_unloading"] - (1 - EN ** 2)) >= 1e-6 and c["clamped_unloadings"] == 0)
     settled = [lab for lab, s in bead_rows if s["settled"]]
@@ -288,8 +290,9 @@ def main():
                f"unloading it gives {n0[0]:.3f} .. {n0[1]:.3f}; {ok_net} of 10 contacts hold 1 - e_n^2 to 1e-6, and of the "
                f"others {10 - ok_net - off_unclamped} had unloadings where Eq. (27) put the knee outside [0, xi] (clamped "
                f"unloadings above), {off_unclamped} had none. The claim is an identity for the net reading whenever Eq. (27) "
-               "is admissible; in the dense column it often is not, because E keeps the energy already dissipated by earlier "
-               "cycles and e_n^2 E then exceeds what the chord to the origin can give back. **Not reproduced.**",
+               "is admissible; in the dense column it often is not: E keeps the energy already dissipated by earlier cycles, "
+               f"and in {chords} unloadings e_n^2 E exceeded what even the chord to the origin can give back (knee below 0). "
+               "**Not reproduced.**",
                f"4. *\"The bead on a plane reaches equilibrium after t_e, the sooner the larger alpha\"* (Sec. V, Fig. 6). "
                + ("Settled runs: " + ", ".join(settled) + ". " if settled else "")
                + "With the paper's model the bead does not settle: after a rebound on 2b it reloads at k(1), and Eq. (27) "

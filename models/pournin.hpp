@@ -18,7 +18,7 @@
 //             unload along the chord to the origin, which gives back phi xi / 2 < e^2 E;
 //   xi_x > xi (e^2 E < k2b xi^2 / 2): drop at once to 2b and follow it, which gives back
 //             k2b xi^2 / 2 <= E (the path never goes below 2b, so E >= k2b xi^2 / 2).
-// Both never return more than was brought; they are counted in State::clamped.
+// Both never return more than was brought; they are counted in State::clamped_chord, _drop.
 #pragma once
 
 #include <algorithm>
@@ -41,28 +41,29 @@ struct PourninLaw {
     double xr = 0, fr = 0;   // start of the current branch
     double xx = 0, k2a = 0;  // knee and 2a slope of the current unloading
     bool unloading = false;
-    int reversals = 0, clamped = 0;
+    int reversals = 0;
+    int clamped_chord = 0, clamped_drop = 0;  // unloadings where Eq. (27) left [0, xi]
     Branch branch = Branch::loading;
     Ledger ledger;
   };
 
   struct Unloading {
     double fr, k2a, xx;
-    int clamped;
+    int chord, drop;
   };
 
   // Eqs. (26)-(27) from the point (xi, phi) with energy E. A knee within round-off of xi
   // (alpha = e^2 puts it there exactly) is taken as a drop to 2b, one within round-off of 0 as
   // the chord, so the 2a slope stays finite.
   static Unloading plan(const Coeffs& c, double xi, double phi, double E) {
-    if (xi <= 0.0) return {0.0, c.k2b, 0.0, 0};
+    if (xi <= 0.0) return {0.0, c.k2b, 0.0, 0, 0};
     const double den = phi - c.k2b * xi;  // >= 0: the path never goes below 2b
     const double num = phi * xi - 2.0 * c.e2 * E;
     const double xx = den > 0.0 ? num / den : xi;
     const double eps = 1e-12 * xi;
-    if (xx >= xi - eps) return {c.k2b * xi, c.k2b, xi, xx > xi + eps ? 1 : 0};  // drop to 2b
-    if (xx <= eps) return {phi, phi / xi, 0.0, xx < -eps ? 1 : 0};            // chord to 0
-    return {phi, (phi - c.k2b * xx) / (xi - xx), xx, 0};
+    if (xx >= xi - eps) return {c.k2b * xi, c.k2b, xi, 0, xx > xi + eps ? 1 : 0};  // drop to 2b
+    if (xx <= eps) return {phi, phi / xi, 0.0, xx < -eps ? 1 : 0, 0};            // chord to 0
+    return {phi, (phi - c.k2b * xx) / (xi - xx), xx, 0, 0};
   }
 
   static double force_at(const Coeffs& c, const State& s, double x) {
@@ -83,7 +84,8 @@ struct PourninLaw {
     s.fr = u.fr;
     s.k2a = u.k2a;
     s.xx = u.xx;
-    s.clamped += u.clamped;
+    s.clamped_chord += u.chord;
+    s.clamped_drop += u.drop;
   }
 
   static double stored(const Coeffs& c, const State& s) {

@@ -141,7 +141,7 @@ BOOST_AUTO_TEST_CASE(pournin_single_cycle_returns_e2_E) {
       for (int k = 99; k >= 0; --k) PourninLaw::advance(c, s, 1e-6 * k);
       BOOST_CHECK_CLOSE_FRACTION(s.ledger.work_returned, e2 * E, 1e-12);
       BOOST_CHECK_CLOSE_FRACTION(s.ledger.dissipated(), (1 - e2) * E, 1e-12);
-      BOOST_CHECK_EQUAL(s.clamped, 0);
+      BOOST_CHECK_EQUAL(s.clamped_chord + s.clamped_drop, 0);
     }
 }
 
@@ -185,7 +185,7 @@ BOOST_AUTO_TEST_CASE(pournin_ratio_holds_for_net_energy_at_last_unloading) {
   go(0.7e-4, 1.2e-4, 40); // reloading at k(1) beyond the first maximum
   const double E_last = s.E;
   go(1.2e-4, 0, 80);
-  BOOST_REQUIRE_EQUAL(s.clamped, 0);
+  BOOST_REQUIRE_EQUAL(s.clamped_chord + s.clamped_drop, 0);
   const double D = s.ledger.dissipated(), W = s.ledger.work_in;
   BOOST_CHECK_CLOSE_FRACTION(D / E_last, 1 - e2, 1e-12);
   BOOST_CHECK_LT(D / W, (1 - e2) * (1 - 1e-3));  // gross work: less than 1 - e^2

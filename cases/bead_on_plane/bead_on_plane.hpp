@@ -99,7 +99,8 @@ Result run(const Config& cfg, Hook&& hook) {
     }
     if (!cs.empty()) {
       res.reversals = cs[0].normal.reversals;
-      if constexpr (requires { cs[0].normal.clamped; }) res.clamped = cs[0].normal.clamped;
+      if constexpr (requires { cs[0].normal.clamped_chord; })
+        res.clamped = cs[0].normal.clamped_chord + cs[0].normal.clamped_drop;
     }
     res.final_overlap = xi;
     res.final_force_over_weight = phi / weight;

@@ -49,7 +49,7 @@ struct ContactSummary {
   int index = 0;
   double work_in = 0, work_returned = 0, dissipated = 0, net_at_last_unloading = 0;
   double dissipated_discrete = 0;  // the integrator's account
-  int reversals = 0, episodes = 0, clamped = 0;
+  int reversals = 0, episodes = 0, clamped_chord = 0, clamped_drop = 0;
 };
 
 struct PathPoint {
@@ -125,7 +125,10 @@ Result run(const Config& cfg, Hook&& hook) {
     s.dissipated_discrete += c.work;
     s.reversals += c.normal.reversals;
     s.episodes += 1;
-    if constexpr (requires { c.normal.clamped; }) s.clamped += c.normal.clamped;
+    if constexpr (requires { c.normal.clamped_chord; }) {
+      s.clamped_chord += c.normal.clamped_chord;
+      s.clamped_drop += c.normal.clamped_drop;
+    }
     track[k - 1] = Track{};
   };
   auto observe = [&](const auto& c, bool wall) {

@@ -58,7 +58,9 @@ int main(int argc, char** argv) {
                           {"dissipated_discrete", c.dissipated_discrete},
                           {"reversals", c.reversals},
                           {"episodes", c.episodes},
-                          {"clamped_unloadings", c.clamped}});
+                          {"clamped_unloadings", c.clamped_chord + c.clamped_drop},
+                          {"clamped_chord", c.clamped_chord},
+                          {"clamped_drop", c.clamped_drop}});
     const double ratio = cfg.gap / (-cfg.v0 * cfg.spec.t_c);
     nlohmann::json j{{"model", SelectedModel::name}, {"case", "column"},
                      {"parameters", cli::spec_json(cfg.spec, false)},
