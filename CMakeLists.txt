@@ -15,13 +15,27 @@ find_package(Eigen3 3.3 REQUIRED NO_MODULE)
 find_package(Boost 1.74 REQUIRED COMPONENTS program_options unit_test_framework)
 find_package(OpenMP REQUIRED)
 find_package(nlohmann_json 3 REQUIRED)
-find_package(VTK REQUIRED COMPONENTS CommonCore CommonDataModel IOXML)
+# VTK: Debian's libvtk9-dev, or the VTK that ParaView ships (paraview-dev). The two exclude
+# each other on Debian 12 (python3-paraview, which pvbatch needs, conflicts with the python of
+# libvtk9-dev), so a machine that runs the ParaView scripts builds against ParaView's VTK.
+find_package(VTK QUIET COMPONENTS CommonCore CommonDataModel IOXML)
+if(NOT VTK_FOUND)
+  find_package(VTK REQUIRED COMPONENTS CommonCore CommonDataModel IOXML
+               PATHS /usr/lib/${CMAKE_LIBRARY_ARCHITECTURE}/cmake/paraview-5.11/vtk)
+endif()
+message(STATUS "VTK ${VTK_VERSION} from ${VTK_DIR}")
 
-# The engine: header-only templates, plus the VTK writer compiled once.
+# The engine: header-only templates, plus the VTK writer compiled once (the only place that
+# includes VTK, so the case binaries build fast).
+add_library(dem_vtk STATIC src/vtk_writer.cpp)
+target_include_directories(dem_vtk PUBLIC ${CMAKE_SOURCE_DIR})
+target_link_libraries(dem_vtk PUBLIC Eigen3::Eigen PRIVATE ${VTK_LIBRARIES})
+vtk_module_autoinit(TARGETS dem_vtk MODULES ${VTK_LIBRARIES})
+
 add_library(dem_engine INTERFACE)
 target_include_directories(dem_engine INTERFACE ${CMAKE_SOURCE_DIR})
 target_link_libraries(dem_engine INTERFACE Eigen3::Eigen Boost::program_options
-                      nlohmann_json::nlohmann_json OpenMP::OpenMP_CXX)
+                      nlohmann_json::nlohmann_json OpenMP::OpenMP_CXX dem_vtk)
 
 # --- One binary per (case, model): build/bin/<case>-<model> --------------------------------
 # A model: "<header name>:<class>" in models/. A case: a folder of cases/ with main.cpp.

@@ -175,6 +175,18 @@ struct Pournin {
                                                s, g, coulomb_limit(p.mu, normal_force));
   }
 
+  // Per-contact output (ParaView): branch, the paper's E (Eq. 25) and the knee of Eq. (27).
+  template <class Out> static void output(const NormalState& s, Out&& out) {
+    out("branch", static_cast<int>(s.branch), true);
+    out("reversals", s.reversals, true);
+    out("energy_E", s.E, false);
+    out("knee_overlap", s.unloading ? s.xx : 0.0, false);
+    out("clamped_unloadings", s.clamped_chord + s.clamped_drop, true);
+  }
+  template <class Out> static void output_tangential(const TangentialState& s, Out&& out) {
+    out("tangential_branch", static_cast<int>(s.branch), true);
+  }
+
   static double release_overlap(const Params&, const NormalState&, double) { return 0.0; }
 
   // Single-contact 2a slope: k2a/k1 = (1 - 2 alpha + alpha e^2)/(e^2 - alpha) (from Eqs. 26-27

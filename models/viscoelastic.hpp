@@ -91,6 +91,14 @@ struct Viscoelastic {
     return f;
   }
 
+  // Per-contact output (ParaView): nothing beyond the engine's fields for the normal law.
+  template <class Out> static void output(const NormalState& s, Out&& out) {
+    out("reversals", s.reversals, true);
+  }
+  template <class Out> static void output_tangential(const TangentialState& s, Out&& out) {
+    out("tangential_branch", static_cast<int>(s.branch), true);
+  }
+
   // Overlap at which the contact stops acting on the grains (Sec. III: when xi_n is back to 0).
   static double release_overlap(const Params&, const NormalState&, double) { return 0.0; }
 

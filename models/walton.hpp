@@ -121,6 +121,15 @@ struct Walton {
                                               coulomb_limit(p.mu, normal_force));
   }
 
+  // Per-contact output (ParaView): the branch of Fig. 2 (legend in common.hpp).
+  template <class Out> static void output(const NormalState& s, Out&& out) {
+    out("branch", static_cast<int>(s.branch), true);
+    out("reversals", s.reversals, true);
+  }
+  template <class Out> static void output_tangential(const TangentialState& s, Out&& out) {
+    out("tangential_branch", static_cast<int>(s.branch), true);
+  }
+
   // The plastic overlap: the force of the current unloading vanishes there.
   static double release_overlap(const Params& p, const NormalState& s, double m_eff) {
     if (!s.unloading) return 0.0;

@@ -34,6 +34,19 @@ inline void add_contact_options(po::options_description& d, ContactSpec& s, bool
         ("alpha-t", po::value(&s.alpha_t), "paper's model, tangential alpha (default: --alpha)");
 }
 
+// ParaView output options, shared by every case.
+struct VtkConfig {
+  long every = 0;
+  bool ascii = false, no_compress = false;
+};
+inline void add_vtk_options(po::options_description& d, VtkConfig& v) {
+  d.add_options()
+      ("vtk-every", po::value(&v.every)->default_value(0),
+       "write particles/contacts/walls for ParaView every N steps into OUT/vtk (0: off)")
+      ("vtk-ascii", po::bool_switch(&v.ascii), "ASCII VTK files (debugging)")
+      ("vtk-no-compress", po::bool_switch(&v.no_compress), "no zlib compression");
+}
+
 inline nlohmann::json spec_json(const ContactSpec& s, bool tangential) {
   nlohmann::json j{{"e_n", s.e_n}, {"t_c", s.t_c}, {"alpha", s.alpha}};
   if (tangential) {

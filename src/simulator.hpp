@@ -64,6 +64,7 @@ struct Contact {
 template <class Model, class Scene, class Integrator = VelocityVerlet>
 class Simulator {
  public:
+  using model_type = Model;
   using Params = typename Model::Params;
   static constexpr bool rotation = Scene::rotation;
   static constexpr bool tangential = Scene::tangential;

@@ -86,6 +86,7 @@ Result run(const Config& cfg, Hook&& hook) {
   const long late = n - n / 10;
   double last_violation = 0.0;
   double lo_x = 1e300, hi_x = -1e300, lo_f = 1e300, hi_f = -1e300, sum_x = 0;
+  hook(sim);
   for (long k = 1; k <= n; ++k) {
     sim.step();
     hook(sim);

@@ -7,6 +7,7 @@
 #include "../../models/viscoelastic.hpp"
 #include "../../models/walton.hpp"
 #include "../../src/cli.hpp"
+#include "../../src/vtk_output.hpp"
 #include "bead_on_plane.hpp"
 #include "selected_model.hpp"
 
@@ -26,11 +27,15 @@ int main(int argc, char** argv) {
          "settled when |force/weight - 1| stays below this")
         ("sample-every", cli::po::value(&cfg.sample_every)->default_value(10), "history: every n-th step")
         ("out", cli::po::value(&out)->default_value(out), "output folder");
+    cli::VtkConfig vtk_cfg;
+    cli::add_vtk_options(d, vtk_cfg);
     cli::add_contact_options(d, cfg.spec, false);
     if (!cli::parse(argc, argv, d)) return 0;
 
+    require(vtk_cfg.every >= 0, "--vtk-every", double(vtk_cfg.every), "vtk_every >= 0 (steps; 0 = off)");
+    VtkOutput vtk(std::filesystem::path(out) / "vtk", vtk_cfg.every, {vtk_cfg.ascii, !vtk_cfg.no_compress});
     cli::Stopwatch clock;
-    const auto r = bead_on_plane::run<SelectedModel>(cfg);
+    const auto r = bead_on_plane::run<SelectedModel>(cfg, vtk);
     const double seconds = clock.seconds();
     const double mg = cfg.mass * cfg.g;
     nlohmann::json j{{"model", SelectedModel::name}, {"case", "bead_on_plane"},
@@ -46,7 +51,8 @@ int main(int argc, char** argv) {
                      {"late_force_range_over_weight", r.late_force_range},
                      {"reversals", r.reversals}, {"clamped_unloadings", r.clamped},
                      {"energy_balance_error", r.energy_balance_error},
-                     {"steps", r.steps}, {"wall_seconds", seconds}};
+                     {"steps", r.steps}, {"wall_seconds", seconds}, {"vtk_frames", vtk.frames()},
+                     {"vtk_seconds", vtk.seconds()}, {"vtk_fraction", vtk.seconds() / seconds}};
     // What the derivations predict (README, "The bead on a plane").
     if constexpr (std::is_same_v<SelectedModel, Viscoelastic>) {
       const auto p = Viscoelastic::Params::calibrate(cfg.spec, false);

@@ -63,8 +63,8 @@ inline double flight_time(const Vec3& r, const Vec3& v, double D, double s) {
   return (-b - std::sqrt(disc)) / a;
 }
 
-template <class Model>
-Result run(const Config& cfg) {
+template <class Model, class Hook>
+Result run(const Config& cfg, Hook&& hook) {
   const ContactSpec& sp = cfg.spec;
   const typename Model::Params params = Model::Params::calibrate(sp);
   const double dt = cfg.dt == 0.0 ? sp.t_c / 200.0 : cfg.dt;
@@ -119,15 +119,18 @@ Result run(const Config& cfg) {
   bool started = false, released = false, over = false;
   Vec3 u_end = u0;
   const long max_steps = static_cast<long>(50.0 * sp.t_c / dt) + 1000;
+  hook(sim);
   while (!over) {
     if (sim.steps > max_steps) throw std::runtime_error("the grains did not separate within 50 t_c");
     if (!started) {  // free flight so far: if the contact opens during this step, it opens at
       const double t_open = sim.time + event_time(reach0, +1.0);
       sim.step();
+      hook(sim);
       if (!contacts().empty()) { started = true; res.t_start = t_open; }
       continue;
     }
     sim.step();
+    hook(sim);
     if (!released) {
       const bool open = !contacts().empty();
       double release = 0.0;
@@ -164,6 +167,11 @@ Result run(const Config& cfg) {
   res.u_rotation = std::acos(std::clamp(u0.dot(u_end), -1.0, 1.0));
   res.steps = sim.steps;
   return res;
+}
+
+template <class Model>
+Result run(const Config& cfg) {
+  return run<Model>(cfg, [](const auto&) {});
 }
 
 }  // namespace dem::collision

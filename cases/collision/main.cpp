@@ -3,6 +3,7 @@
 #include <iostream>
 
 #include "../../src/cli.hpp"
+#include "../../src/vtk_output.hpp"
 #include "collision.hpp"
 #include "selected_model.hpp"
 
@@ -21,11 +22,15 @@ int main(int argc, char** argv) {
         ("density", cli::po::value(&cfg.density)->default_value(cfg.density), "grain density (kg/m^3)")
         ("dt", cli::po::value(&cfg.dt), "time step (s); default t_c/200")
         ("out", cli::po::value(&out)->default_value(out), "output folder");
+    cli::VtkConfig vtk_cfg;
+    cli::add_vtk_options(d, vtk_cfg);
     cli::add_contact_options(d, cfg.spec, true);
     if (!cli::parse(argc, argv, d)) return 0;
 
+    require(vtk_cfg.every >= 0, "--vtk-every", double(vtk_cfg.every), "vtk_every >= 0 (steps; 0 = off)");
+    VtkOutput vtk(std::filesystem::path(out) / "vtk", vtk_cfg.every, {vtk_cfg.ascii, !vtk_cfg.no_compress});
     cli::Stopwatch clock;
-    const collision::Result r = collision::run<SelectedModel>(cfg);  // validates first
+    const collision::Result r = collision::run<SelectedModel>(cfg, vtk);  // validates first
     const double seconds = clock.seconds();
     nlohmann::json j{{"model", SelectedModel::name},
                      {"case", "collision"},
@@ -48,7 +53,8 @@ int main(int argc, char** argv) {
                      {"tangential_dissipated", r.tangential.dissipated()},
                      {"slid", r.slid},
                      {"steps", r.steps},
-                     {"wall_seconds", seconds}};
+                     {"wall_seconds", seconds}, {"vtk_frames", vtk.frames()},
+                     {"vtk_seconds", vtk.seconds()}, {"vtk_fraction", vtk.seconds() / seconds}};
     const auto dir = cli::output_dir(out);
     cli::write_json(dir / "summary.json", j);
     std::cout << "e_n = " << r.e_n << "  e_t = " << r.e_t << "  t_c = " << r.t_c << " s  ("

@@ -143,6 +143,7 @@ Result run(const Config& cfg, Hook&& hook) {
   };
 
   res.ke_initial = sim.kinetic_energy();
+  hook(sim);
   const double t_max = 2000.0 * cfg.spec.t_c + 50.0 * n * (l + 2 * R) / -cfg.v0;
   for (;;) {
     sim.step();

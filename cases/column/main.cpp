@@ -5,6 +5,7 @@
 #include <sstream>
 
 #include "../../src/cli.hpp"
+#include "../../src/vtk_output.hpp"
 #include "column.hpp"
 #include "selected_model.hpp"
 
@@ -40,12 +41,16 @@ int main(int argc, char** argv) {
         ("dt", cli::po::value(&cfg.dt), "time step (s); default t_c/200")
         ("record", cli::po::value(&record), "contacts whose force-overlap path is written, e.g. 1,4,7,10")
         ("out", cli::po::value(&out)->default_value(out), "output folder");
+    cli::VtkConfig vtk_cfg;
+    cli::add_vtk_options(d, vtk_cfg);
     cli::add_contact_options(d, cfg.spec, false);
     if (!cli::parse(argc, argv, d)) return 0;
     if (!record.empty()) cfg.record = parse_list(record);
 
+    require(vtk_cfg.every >= 0, "--vtk-every", double(vtk_cfg.every), "vtk_every >= 0 (steps; 0 = off)");
+    VtkOutput vtk(std::filesystem::path(out) / "vtk", vtk_cfg.every, {vtk_cfg.ascii, !vtk_cfg.no_compress});
     cli::Stopwatch clock;
-    const column::Result r = column::run<SelectedModel>(cfg);  // validates before any output
+    const column::Result r = column::run<SelectedModel>(cfg, vtk);  // validates before any output
     const double seconds = clock.seconds();
 
     nlohmann::json contacts = nlohmann::json::array();
@@ -69,7 +74,8 @@ int main(int argc, char** argv) {
                      {"epsilon", r.epsilon}, {"ke_initial", r.ke_initial}, {"ke_final", r.ke_final},
                      {"energy_balance_error", r.energy_balance_error},
                      {"path_balance_error", r.path_balance_error},
-                     {"end_time", r.end_time}, {"steps", r.steps}, {"wall_seconds", seconds},
+                     {"end_time", r.end_time}, {"steps", r.steps}, {"wall_seconds", seconds}, {"vtk_frames", vtk.frames()},
+                     {"vtk_seconds", vtk.seconds()}, {"vtk_fraction", vtk.seconds() / seconds},
                      {"contacts", contacts}};
     const auto dir = cli::output_dir(out);
     cli::write_json(dir / "summary.json", j);
