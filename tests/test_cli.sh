@@ -1,0 +1,55 @@
+#!/usr/bin/env bash
+# Bad input through the case binaries: one line "error: <option> ...", exit status 2, and the
+# output folder left as it was. A good run writes no NaN.
+set -u
+bin=$1
+dir=$(mktemp -d)
+trap 'rm -rf "$dir"' EXIT
+fail=0
+
+expect_refusal() {  # option-name binary args...
+  local opt=$1; shift
+  mkdir -p "$dir/out"
+  echo '{"sentinel": true}' > "$dir/out/summary.json"
+  "$bin/$1" "${@:2}" --out "$dir/out" > "$dir/stdout" 2> "$dir/stderr"
+  local rc=$?
+  local lines; lines=$(wc -l < "$dir/stderr")
+  if [ "$rc" -ne 2 ]; then echo "FAIL: $* exited $rc, expected 2"; fail=1; fi
+  if [ "$lines" -ne 1 ]; then echo "FAIL: $* printed $lines lines on stderr:"; cat "$dir/stderr"; fail=1; fi
+  if ! grep -q -- "^error: .*$opt" "$dir/stderr"; then echo "FAIL: $* does not name $opt: $(cat "$dir/stderr")"; fail=1; fi
+  if [ "$(cat "$dir/out/summary.json")" != '{"sentinel": true}' ]; then echo "FAIL: $* touched the output"; fail=1; fi
+  if [ -e "$dir/out/vtk" ]; then echo "FAIL: $* created vtk output"; fail=1; rm -rf "$dir/out/vtk"; fi
+}
+
+expect_refusal --e-n      collision-viscoelastic --e-n 1.5
+expect_refusal --e-n      collision-walton --e-n 0
+expect_refusal --e-n      column-pournin --e-n nan
+expect_refusal --e-n      column-walton --e-n abc
+expect_refusal --e-t      collision-pournin --e-t -0.2
+expect_refusal --t-c      column-viscoelastic --t-c -1e-4
+expect_refusal --t-c      bead_on_plane-pournin --t-c 0
+expect_refusal --mu       collision-walton --mu -0.1
+expect_refusal --alpha    column-pournin --alpha 0.9
+expect_refusal --alpha    bead_on_plane-pournin --e-n 0.9 --alpha 0.9 --vtk-every 10
+expect_refusal --alpha-t  collision-pournin --e-t 0.5 --alpha-t 0.3
+expect_refusal --dt       collision-pournin --dt 1e-4
+expect_refusal --dt       column-walton --dt -1e-7 --vtk-every 1
+expect_refusal --v0       column-pournin --v0 0.2
+expect_refusal --gap      column-pournin --gap -1
+expect_refusal --beads    column-pournin --beads 0
+expect_refusal --record   column-pournin --record 1,x
+expect_refusal --record   column-pournin --record 12
+expect_refusal --angle    collision-pournin --angle 90
+expect_refusal --speed    collision-viscoelastic --speed 0
+expect_refusal --duration bead_on_plane-walton --duration -1
+expect_refusal --vtk-every column-pournin --vtk-every -3
+expect_refusal bogus      collision-pournin --bogus 1
+
+# Good runs: no NaN anywhere in their summaries.
+for b in collision-viscoelastic collision-walton collision-pournin column-pournin bead_on_plane-walton; do
+  rm -rf "$dir/good"
+  if ! "$bin/$b" --out "$dir/good" > /dev/null 2> "$dir/stderr"; then echo "FAIL: $b: $(cat "$dir/stderr")"; fail=1; continue; fi
+  if grep -qi nan "$dir/good/summary.json"; then echo "FAIL: $b wrote NaN"; fail=1; fi
+done
+[ $fail -eq 0 ] && echo "all refusals clean"
+exit $fail
