@@ -8,11 +8,21 @@
 
 namespace dem {
 
-// Refuse a step beyond the stability limit of the model's stiffest branch (the models'
-// critical_time_step) rather than let the run blow up into NaN.
-inline void check_time_step(double dt, double limit) {
-  require(std::isfinite(dt) && dt > 0 && dt < limit, "--dt", dt,
-          "0 < dt < " + fmt(limit) + " s (velocity Verlet stability limit 2/omega of the stiffest branch)");
+// Time step of a contact law. Velocity Verlet is linearly stable for omega dt < 2 (the models'
+// critical_time_step, 2/omega of their stiffest branch), but a contact switches its force on and
+// off between samples, and near that limit a single elastic collision can come out 20 % faster
+// at omega dt = 1.3 or 2.5 times faster at 1.9 (measured, tests/test_collision.cpp): a dense
+// packing would heat up without bound. We therefore refuse omega dt > 0.3 (a contact of duration
+// pi/omega spans at least ~10 steps), where the restitution error of one collision stays near 1 %.
+inline constexpr double resolved_fraction = 0.15;  // of 2/omega: omega dt <= 0.3
+
+inline double allowed_time_step(double critical) { return resolved_fraction * critical; }
+
+inline void check_time_step(double dt, double critical) {
+  const double allowed = allowed_time_step(critical);
+  require(std::isfinite(dt) && dt > 0 && dt <= allowed, "--dt", dt,
+          "0 < dt <= " + fmt(allowed) + " s (omega dt <= 0.3 on the stiffest branch, so that a contact spans ~10 steps; the linear stability limit is " +
+              fmt(critical) + " s)");
 }
 
 // Velocity Verlet, kick-drift-kick: v(t+dt/2) = v + dt/2 a(t); x(t+dt) = x + dt v(t+dt/2);

@@ -10,6 +10,7 @@
 #pragma once
 
 #include <cstdint>
+#include <stdexcept>
 #include <type_traits>
 #include <vector>
 
@@ -95,6 +96,18 @@ class Simulator {
   // back to zero and the law was brought there (its ledger is complete).
   const std::vector<Record>& closed_pairs() const { return closed_pairs_; }
   const std::vector<Record>& closed_wall_contacts() const { return closed_walls_; }
+
+  // False once a position or velocity is no longer finite. Cases check it now and then and
+  // stop with an error: never NaN silently.
+  bool finite() const {
+    for (std::size_t k = 0; k < particles.size(); ++k)
+      if (!particles.x[k].allFinite() || !particles.v[k].allFinite() || !particles.w[k].allFinite())
+        return false;
+    return true;
+  }
+  void require_finite() const {
+    if (!finite()) throw std::runtime_error("the simulation became non-finite at t = " + fmt(time) + " s");
+  }
 
   double kinetic_energy() const {
     double e = 0;

@@ -113,14 +113,15 @@ BOOST_AUTO_TEST_CASE(alpha_bound_is_e_n_squared) {
 BOOST_AUTO_TEST_CASE_TEMPLATE(unstable_time_step_is_refused, Model, Models) {
   collision::Config cfg;
   cfg.spec = spec(0.9, 0.9, 1e-4, 0.5, 0.5);
-  const double limit = Model::critical_time_step(Model::Params::calibrate(cfg.spec), true);
-  BOOST_CHECK_GT(limit, 1e-4 / 10);  // t_c/200 is far inside
-  cfg.dt = 1.01 * limit;
-  BOOST_CHECK_THROW(collision::run<Model>(cfg), ParameterError);
-  cfg.dt = -1e-6;
-  BOOST_CHECK_THROW(collision::run<Model>(cfg), ParameterError);
-  // Just inside the limit the run stays finite (it is inaccurate, not unstable).
-  cfg.dt = 0.9 * limit;
+  const double limit = allowed_time_step(Model::critical_time_step(Model::Params::calibrate(cfg.spec), true));
+  BOOST_CHECK_GT(limit, 1e-4 / 200);  // the default t_c/200 is inside
+  for (double dt : {1.01 * limit, 10 * limit, -1e-6, 0.0 - 1e-300}) {
+    cfg.dt = dt;
+    BOOST_CHECK_THROW(collision::run<Model>(cfg), ParameterError);
+  }
+  // At the limit a collision is resolved: finite, and its restitution within about 1 %.
+  cfg.dt = limit;
   const auto r = collision::run<Model>(cfg);
   BOOST_CHECK(std::isfinite(r.e_n) && std::isfinite(r.t_c));
+  BOOST_CHECK_SMALL(r.e_n - 0.9, 0.02);
 }

@@ -159,3 +159,54 @@ BOOST_AUTO_TEST_CASE_TEMPLATE(coulomb_sliding_impulse, Model, HysteresisModels) 
   const double vt0 = v * std::sin(th), vt1 = -r.e_t * vt0;
   BOOST_CHECK_CLOSE_FRACTION(vt0 - vt1, 3.5 * mu * dvn, 1e-9);
 }
+
+// Why the time step is limited to omega dt <= 0.3 (src/integrator.hpp): an elastic collision
+// (all three models reduce to one linear spring at e = 1) integrated at larger steps comes out
+// with restitution far from 1 depending on where it falls between samples, while at 0.3 it
+// stays within about 1 %. Worst case over 32 positions of first touch.
+BOOST_AUTO_TEST_CASE(large_steps_gain_energy_at_collisions) {
+  auto worst = [](double w_dt) {
+    double e_max = 0;
+    for (int j = 0; j < 32; ++j) {
+      collision::Config c = config(1.0, (j + 0.5) / 32, true, 0, 0.5);
+      c.spec.e_n = 1.0;
+      c.dt = w_dt / (pi / c.spec.t_c);
+      struct Unchecked : Viscoelastic {  // bypass the time-step check to show what it prevents
+        static double critical_time_step(const Params&, bool) { return 1e9; }
+      };
+      e_max = std::max(e_max, collision::run<Unchecked>(c).e_n);
+    }
+    return e_max;
+  };
+  BOOST_CHECK_LT(worst(0.3), 1.012);
+  BOOST_CHECK_GT(worst(1.3), 1.15);
+  BOOST_CHECK_GT(worst(1.9), 2.0);  // still "stable" (omega dt < 2), yet 2.5 times faster
+}
+
+// Stiff and extreme settings: elastic (e = 1), nearly plastic (e = 0.01: a dashpot near critical
+// damping, Walton's k(2a) = 1e4 k(1)), the paper's model at alpha = e^2 (vertical 2a), at time
+// steps up to the allowed limit. The runs must stay finite, and the kinetic energy kept may
+// exceed e^2 by at most (omega dt)^2 (omega dt <= 0.3): the laws reverse at the last sample
+// before the maximum, when the grains may still carry up to that fraction as kinetic energy
+// (speed below omega v dt), which a soft final branch (alpha = e^2 = 1e-4) then hands back; the
+// viscoelastic restitution may in addition be off by its dashpot jumps, -ln(e)(1+e) dt/t_c.
+using AllModels = std::tuple<Viscoelastic, Walton, Pournin>;
+BOOST_AUTO_TEST_CASE_TEMPLATE(extreme_parameters_stay_finite, Model, AllModels) {
+  for (double e : {1.0, 0.5, 0.01})
+    for (double frac : {0.05, 0.5, 1.0}) {
+      collision::Config c = config(1.0 / 200, false, 20, std::numeric_limits<double>::infinity());
+      c.spec.e_n = e;
+      c.spec.e_t = e;
+      c.spec.alpha = e * e;  // the paper's model at its bound
+      c.spec.alpha_t = e * e;
+      const auto p = Model::Params::calibrate(c.spec);
+      c.dt = frac * allowed_time_step(Model::critical_time_step(p, true));
+      const auto r = collision::run<Model>(c);
+      BOOST_TEST_INFO(Model::name << " e = " << e << ", dt = " << frac << " x allowed");
+      BOOST_CHECK(std::isfinite(r.e_n) && std::isfinite(r.e_t) && std::isfinite(r.t_c));
+      BOOST_CHECK_GE(r.e_n, 0.0);
+      const double w_dt = 0.3 * frac;
+      const double jump = std::is_same_v<Model, Viscoelastic> ? -std::log(e) * (1 + e) * c.dt / c.spec.t_c : 0.0;
+      BOOST_CHECK_LE(r.e_n * r.e_n, (e + jump) * (e + jump) + w_dt * w_dt);
+    }
+}

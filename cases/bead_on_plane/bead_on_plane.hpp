@@ -90,6 +90,7 @@ Result run(const Config& cfg, Hook&& hook) {
   for (long k = 1; k <= n; ++k) {
     sim.step();
     hook(sim);
+    if (k % 1024 == 0) sim.require_finite();
     const auto& cs = sim.wall_contacts();
     const double xi = cs.empty() ? 0.0 : cs[0].overlap, phi = cs.empty() ? 0.0 : cs[0].normal_force;
     if (std::abs(phi / weight - 1.0) > cfg.tolerance) last_violation = sim.time;
@@ -106,6 +107,7 @@ Result run(const Config& cfg, Hook&& hook) {
     res.final_overlap = xi;
     res.final_force_over_weight = phi / weight;
   }
+  sim.require_finite();
   res.settled = last_violation < 0.9 * sim.time;  // held for the last 10% at least
   if (res.settled) res.t_e = last_violation;
   res.late_mean_overlap = sum_x / double(n - late);

@@ -131,6 +131,7 @@ Result run(const Config& cfg, Hook&& hook) {
     }
     sim.step();
     hook(sim);
+    if (sim.steps % 1024 == 0) sim.require_finite();
     if (!released) {
       const bool open = !contacts().empty();
       double release = 0.0;
@@ -156,6 +157,7 @@ Result run(const Config& cfg, Hook&& hook) {
       over = true;
     }
   }
+  sim.require_finite();
   // After the contact the grains fly freely: their velocities are the "after" of Eq. (16),
   // with xi_n' = -v_c.u_n and xi_t' = -v_c.u_t, u_t = u_n ^ u_perp (Sec. III).
   const double xin_before = cfg.speed * std::cos(th), xin_after = -rel_vel().dot(u_end);

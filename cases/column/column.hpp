@@ -153,6 +153,7 @@ Result run(const Config& cfg, Hook&& hook) {
     for (const auto& c : sim.wall_contacts()) { observe(c, true); forces |= c.normal_force != 0.0; }
     for (const auto& c : sim.pair_contacts()) { observe(c, false); forces |= c.normal_force != 0.0; }
     hook(sim);
+    if (sim.steps % 1024 == 0) sim.require_finite();
     if (!forces) {
       bool opening = sim.particles.v[0].z() > 0;
       for (int k = 1; k < n && opening; ++k)
@@ -166,6 +167,7 @@ Result run(const Config& cfg, Hook&& hook) {
   for (const auto& c : sim.wall_contacts()) book_closed(c, true);
   for (const auto& c : sim.pair_contacts()) book_closed(c, false);
 
+  sim.require_finite();
   res.ke_final = sim.kinetic_energy();
   res.epsilon = res.ke_final / res.ke_initial;
   double path = 0;
