@@ -27,6 +27,12 @@
 namespace dem {
 
 // What a scene may ask for. Derive and override.
+// The hook of a case that observes nothing.
+struct NoHook {
+  template <class Sim>
+  void operator()(const Sim&) const {}
+};
+
 struct SceneTraits {
   static constexpr bool rotation = true;       // spins and torques
   static constexpr bool tangential = true;     // tangential forces and springs (Eqs. 3, 6, 8)
@@ -233,36 +239,46 @@ class Simulator {
     closed.push_back(c);
   }
 
-  void update_pair_contacts() {
-    const Particles& p = particles;
-    Scene::Neighbours::candidates(p, candidates_);
-    closed_pairs_.clear();
+  // Merge the candidates (visit(emit) calls emit(i, j) in ascending order) with last step's
+  // sorted contacts: histories survive, new contacts start empty with u_n = normal(i, j), those
+  // whose overlap(i, j) is gone close. Linear in the number of contacts.
+  template <class Visit, class Overlap, class Normal, class Rate>
+  void merge(std::vector<Record>& list, std::vector<Record>& closed, Visit&& visit, Overlap&& overlap,
+             Normal&& normal, Rate&& rate) {
+    closed.clear();
     next_.clear();
-    // Merge the sorted candidates with last step's sorted contacts: histories survive,
-    // new contacts start empty, vanished ones close.
-    auto rate = [&](const Record& c) { return -(vr(c.j) - vr(c.i)).dot(c.u); };
-    auto old = pairs_.begin();
-    for (const auto& [i, j] : candidates_) {
+    auto old = list.begin();
+    visit([&](std::uint32_t i, std::uint32_t j) {
       const std::uint64_t key = (std::uint64_t(i) << 32) | j;
-      for (; old != pairs_.end() && old->key() < key; ++old) close(*old, rate(*old), closed_pairs_);
-      const bool known = old != pairs_.end() && old->key() == key;
-      const Vec3 d = p.x[j] - p.x[i];
-      const double xi_n = p.R[i] + p.R[j] - d.norm();
-      if (xi_n > 0.0) {
+      for (; old != list.end() && old->key() < key; ++old) close(*old, rate(*old), closed);
+      const bool known = old != list.end() && old->key() == key;
+      if (overlap(i, j) > 0.0) {
         if (known) next_.push_back(*old);
         else {
           Record c;
-          c.i = i; c.j = j;
-          c.u = d.normalized();
+          c.i = i;
+          c.j = j;
+          c.u = normal(i, j);
           next_.push_back(c);
         }
       } else if (known) {
-        close(*old, rate(*old), closed_pairs_);
+        close(*old, rate(*old), closed);
       }
       if (known) ++old;
-    }
-    for (; old != pairs_.end(); ++old) close(*old, rate(*old), closed_pairs_);
-    pairs_.swap(next_);
+    });
+    for (; old != list.end(); ++old) close(*old, rate(*old), closed);
+    list.swap(next_);
+  }
+
+  void update_pair_contacts() {
+    const Particles& p = particles;
+    Scene::Neighbours::candidates(p, candidates_);
+    merge(
+        pairs_, closed_pairs_,
+        [&](auto&& emit) { for (const auto& [i, j] : candidates_) emit(i, j); },
+        [&](std::uint32_t i, std::uint32_t j) { return p.R[i] + p.R[j] - (p.x[j] - p.x[i]).norm(); },
+        [&](std::uint32_t i, std::uint32_t j) { return Vec3((p.x[j] - p.x[i]).normalized()); },
+        [&](const Record& c) { return -(vr(c.j) - vr(c.i)).dot(c.u); });
 
     // Each contact writes only its own record: safe to spread over threads, and the result
     // does not depend on how (the sums over contacts are done afterwards, in order).
@@ -282,41 +298,23 @@ class Simulator {
 
   void update_wall_contacts() {
     const Particles& p = particles;
-    closed_walls_.clear();
-    next_.clear();
-    auto rate = [&](const Record& c) { return -vr(c.i).dot(c.u); };
-    auto old = wall_contacts_.begin();
-    for (std::uint32_t i = 0; i < p.size(); ++i)
-      for (std::uint32_t w = 0; w < walls.size(); ++w) {
-        const std::uint64_t key = (std::uint64_t(i) << 32) | w;
-        for (; old != wall_contacts_.end() && old->key() < key; ++old)
-          close(*old, rate(*old), closed_walls_);
-        const bool known = old != wall_contacts_.end() && old->key() == key;
-        const double xi_n = p.R[i] - (p.x[i] - walls[w].point).dot(walls[w].normal);
-        if (xi_n > 0.0) {
-          if (known) next_.push_back(*old);
-          else {
-            Record c;
-            c.i = i; c.j = w;
-            c.u = walls[w].normal;
-            next_.push_back(c);
-          }
-        } else if (known) {
-          close(*old, rate(*old), closed_walls_);
-        }
-        if (known) ++old;
-      }
-    for (; old != wall_contacts_.end(); ++old) close(*old, rate(*old), closed_walls_);
-    wall_contacts_.swap(next_);
+    auto height = [&](std::uint32_t i, std::uint32_t w) { return (p.x[i] - walls[w].point).dot(walls[w].normal); };
+    merge(
+        wall_contacts_, closed_walls_,
+        [&](auto&& emit) {
+          for (std::uint32_t i = 0; i < p.size(); ++i)
+            for (std::uint32_t w = 0; w < walls.size(); ++w) emit(i, w);
+        },
+        [&](std::uint32_t i, std::uint32_t w) { return p.R[i] - height(i, w); },
+        [&](std::uint32_t, std::uint32_t w) { return walls[w].normal; },
+        [&](const Record& c) { return -vr(c.i).dot(c.u); });
 
     // A wall is grain 1 of the paper, at rest and of infinite mass: m_eff is the grain's mass.
     const Vec3 zero = Vec3::Zero();
     for (Record& c : wall_contacts_) {
       const std::uint32_t i = c.i;
-      const Wall& wl = walls[c.j];
-      const double xi_n = p.R[i] - (p.x[i] - wl.point).dot(wl.normal);
       const double m_t = tangential_mass(p.m[i], 0.0, r2_over_I(i));
-      evaluate(c, wl.normal, xi_n, p.m[i], m_t, zero, zero, 0.0, p.v[i], spin(i), p.R[i], zero,
+      evaluate(c, walls[c.j].normal, p.R[i] - height(i, c.j), p.m[i], m_t, zero, zero, 0.0, p.v[i], spin(i), p.R[i], zero,
                zero, vr(i), wr(i));
     }
   }

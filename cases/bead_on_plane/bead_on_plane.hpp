@@ -67,8 +67,8 @@ inline void validate(const Config& c) {
   require(c.sample_every >= 1, "--sample-every", c.sample_every, "sample_every >= 1");
 }
 
-template <class Model, class Hook>
-Result run(const Config& cfg, Hook&& hook) {
+template <class Model, class Hook = NoHook>
+Result run(const Config& cfg, Hook&& hook = {}) {
   validate(cfg);
   const typename Model::Params params = Model::Params::calibrate(cfg.spec, false);
   const double dt = cfg.dt == 0.0 ? cfg.spec.t_c / 200.0 : cfg.dt;
@@ -119,11 +119,6 @@ Result run(const Config& cfg, Hook&& hook) {
       (sim.gravity_work() - sim.kinetic_energy() - sim.contact_work()) / (weight * res.final_overlap + 1e-300);
   res.steps = sim.steps;
   return res;
-}
-
-template <class Model>
-Result run(const Config& cfg) {
-  return run<Model>(cfg, [](const auto&) {});
 }
 
 }  // namespace dem::bead_on_plane

@@ -63,8 +63,8 @@ inline double flight_time(const Vec3& r, const Vec3& v, double D, double s) {
   return (-b - std::sqrt(disc)) / a;
 }
 
-template <class Model, class Hook>
-Result run(const Config& cfg, Hook&& hook) {
+template <class Model, class Hook = NoHook>
+Result run(const Config& cfg, Hook&& hook = {}) {
   const ContactSpec& sp = cfg.spec;
   const typename Model::Params params = Model::Params::calibrate(sp);
   const double dt = cfg.dt == 0.0 ? sp.t_c / 200.0 : cfg.dt;
@@ -169,11 +169,6 @@ Result run(const Config& cfg, Hook&& hook) {
   res.u_rotation = std::acos(std::clamp(u0.dot(u_end), -1.0, 1.0));
   res.steps = sim.steps;
   return res;
-}
-
-template <class Model>
-Result run(const Config& cfg) {
-  return run<Model>(cfg, [](const auto&) {});
 }
 
 }  // namespace dem::collision

@@ -89,8 +89,8 @@ inline void validate(const Config& c) {
 }
 
 // Set up the stack; `hook(sim)` is called after every step (output, observers).
-template <class Model, class Hook>
-Result run(const Config& cfg, Hook&& hook) {
+template <class Model, class Hook = NoHook>
+Result run(const Config& cfg, Hook&& hook = {}) {
   validate(cfg);
   const typename Model::Params params = Model::Params::calibrate(cfg.spec, false);
   const double dt = cfg.dt == 0.0 ? cfg.spec.t_c / 200.0 : cfg.dt;
@@ -177,11 +177,6 @@ Result run(const Config& cfg, Hook&& hook) {
   res.end_time = sim.time;
   res.steps = sim.steps;
   return res;
-}
-
-template <class Model>
-Result run(const Config& cfg) {
-  return run<Model>(cfg, [](const auto&) {});
 }
 
 }  // namespace dem::column
