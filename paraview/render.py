@@ -1,0 +1,43 @@
+"""Render one frame of a DEM run's ParaView output to a PNG, headless.
+
+    xvfb-run -a pvbatch paraview/render.py OUTDIR [--frame K | --time T] [--png FILE]
+                                           [--size W H] [--color speed|vz|ke]
+
+Grains are true-size spheres coloured by speed, contacts tubes coloured by normal force and
+thickened with it, walls translucent. Default: the last frame, written to OUTDIR/render.png.
+"""
+import argparse
+import os
+import sys
+
+sys.dont_write_bytecode = True  # keep the source tree free of __pycache__
+sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
+import dem_pipeline as dp  # noqa: E402
+from paraview import simple as pv  # noqa: E402
+
+
+def main():
+    ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
+    ap.add_argument("outdir", help="the case's --out folder (holding vtk/)")
+    which = ap.add_mutually_exclusive_group()
+    which.add_argument("--frame", type=int, help="frame index, negative from the end (default -1)")
+    which.add_argument("--time", type=float, help="time in s; the nearest frame is shown")
+    ap.add_argument("--png", help="output image (default OUTDIR/render.png)")
+    ap.add_argument("--size", type=int, nargs=2, default=[800, 600], metavar=("W", "H"))
+    ap.add_argument("--color", choices=sorted(dp.GRAIN_COLOURS), default="speed",
+                    help="grain colouring (default speed)")
+    a = ap.parse_args()
+
+    _, st, view, scene = dp.setup(a.outdir, a.size, a.color,
+                                  check=lambda st: dp.pick_frame(st, a.frame, a.time))
+    k = dp.pick_frame(st, a.frame, a.time)
+    t = st["times"][k]
+    dp.show_time(view, scene, t)
+    png = a.png or os.path.join(a.outdir, "render.png")
+    pv.SaveScreenshot(png, view, ImageResolution=list(a.size))
+    print("frame %d/%d  t = %.6g s  %d contact(s)  -> %s"
+          % (k, len(st["times"]) - 1, t, st["ncontacts"][k], png))
+
+
+if __name__ == "__main__":
+    main()
