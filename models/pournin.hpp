@@ -150,7 +150,7 @@ struct Pournin {
                   " (the paper's Eq. 30 prints 1 - e_n^2; see README)");
       if (tangential)
         require(p.alpha_t > 0 && p.alpha_t <= p.e2t, "--alpha-t", p.alpha_t,
-                "0 < alpha_t <= e_t^2 = " + fmt(p.e2t));
+                "0 < alpha_t <= e_t^2 = " + fmt(p.e2t) + " (alpha_t defaults to --alpha)");
       const double t1 = 0.5 * s.t_c, w = pi / (2.0 * t1);
       p.k1n = p.k1t = w * w;
       p.mu = s.mu;

@@ -72,6 +72,7 @@ template <class Model, class Scene, class Integrator = VelocityVerlet>
 class Simulator {
  public:
   using model_type = Model;
+  using scene_type = Scene;
   using Params = typename Model::Params;
   static constexpr bool rotation = Scene::rotation;
   static constexpr bool tangential = Scene::tangential;

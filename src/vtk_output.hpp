@@ -1,14 +1,14 @@
 // ParaView output of a running simulation: three streams under DIR, each a .pvd collection
 // of .vtu frames (vtk_writer.hpp):
 //   particles.pvd  one vertex per grain: id, radius, mass, velocity, angular_velocity, force,
-//                  kinetic_energy, coordination
+//                  kinetic_energy, coordination, and the scene's own (Scene::particle_fields)
 //   contacts.pvd   one line per contact, grain centre to grain centre (wall contact: grain
 //                  centre to its contact point on the wall), each file standalone; cell data:
 //                  particle_i, particle_j, wall, normal, normal_force, normal_overlap,
 //                  [tangential_force, tangential_overlap], stored_energy,
 //                  dissipated_energy, work_in, work_returned, and the model's own fields
 //                  (Model::output: e.g. the branch of the hysteretic laws, legend in the
-//                  field data "branch_legend")
+//                  field data "branch_legend"), and the scene's own (Scene::contact_fields)
 //   walls.pvd      one square patch of each infinite wall, sized by Wall::half_size (one frame:
 //                  the walls do not move)
 // A scene without tangential forces writes no tangential field.
@@ -71,6 +71,9 @@ Mesh particle_mesh(const Sim& sim) {
     f.add("force", p.f[k]);
     f.add("kinetic_energy", ke);
     f.add("coordination", coordination[k], true);
+    using Scene = typename Sim::scene_type;
+    if constexpr (requires { Scene::particle_fields(sim, k, [](const char*, double, bool) {}); })
+      Scene::particle_fields(sim, k, [&](const char* name, double v, bool integer) { f.add(name, v, integer); });
   }
   m.point_data = f.take();
   return m;
@@ -105,6 +108,9 @@ Mesh contact_mesh(const Sim& sim) {
     Model::output(c.normal, [&](const char* name, double v, bool integer) { f.add(name, v, integer); });
     if constexpr (Sim::tangential)
       Model::output_tangential(c.tangential.state, [&](const char* name, double v, bool integer) { f.add(name, v, integer); });
+    using Scene = typename Sim::scene_type;
+    if constexpr (requires { Scene::contact_fields(sim, c, wall >= 0, [](const char*, double, bool) {}); })
+      Scene::contact_fields(sim, c, wall >= 0, [&](const char* name, double v, bool integer) { f.add(name, v, integer); });
   };
   describe(Record{}, -1);  // declare every field, even for a frame without contacts
   f.clear_values();

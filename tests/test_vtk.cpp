@@ -12,6 +12,7 @@
 #include <fstream>
 #include <thread>
 
+#include "cases/column/column.hpp"
 #include "models/pournin.hpp"
 #include "models/viscoelastic.hpp"
 #include "src/simulator.hpp"
@@ -196,6 +197,28 @@ BOOST_AUTO_TEST_CASE(killed_run_leaves_a_readable_collection) {
     BOOST_CHECK_GE(vtk::read_pvd(dir / "contacts.pvd").size(), std::size_t(5 + 7 * trial));
     fs::remove_all(dir);
   }
+}
+
+// A scene adds its own fields: the column numbers beads and contacts as the paper does.
+BOOST_AUTO_TEST_CASE(scene_fields) {
+  column::ColumnSimulator<Pournin> sim(Pournin::Params::calibrate(ContactSpec{}, false), 1e-7);
+  sim.walls.push_back(Wall{});
+  const double R = 0.01;
+  for (int k = 0; k < 3; ++k) sim.particles.add(Vec3(0, 0, 0.999 * R + k * 1.999 * R), R, 0.1);
+  sim.step();
+  BOOST_REQUIRE_EQUAL(sim.pair_contacts().size() + sim.wall_contacts().size(), 3u);
+  const fs::path dir = fresh_dir("scene");
+  VtkOutput out(dir, 1, {});
+  out(sim);
+  const vtk::Mesh C = vtk::read_vtu(dir / "contacts_000000.vtu");
+  const auto& idx = field(C, "contact_index", true).values;
+  const auto& wall = field(C, "wall", true).values;
+  const auto& j = field(C, "particle_j", true).values;
+  for (std::size_t k = 0; k < C.cells.size(); ++k)
+    BOOST_CHECK_EQUAL(idx[k], wall[k] >= 0 ? 1.0 : j[k] + 1);  // plate contact 1, then bead k-1/k
+  const vtk::Mesh P = vtk::read_vtu(dir / "particles_000000.vtu");
+  for (std::size_t k = 0; k < 3; ++k) BOOST_CHECK_EQUAL(field(P, "bead", false).values[k], double(k + 1));
+  fs::remove_all(dir);
 }
 
 BOOST_AUTO_TEST_CASE(malformed_collection_is_an_error) {

@@ -73,6 +73,13 @@ struct Scene : SceneTraits {
   static constexpr bool walls = true;
   static constexpr bool energy_ledger = true;
   using Neighbours = Chain;
+  // In ParaView: beads numbered 1 (bottom) .. n, contacts by the paper's index (Fig. 3).
+  template <class Sim, class Out>
+  static void particle_fields(const Sim&, std::size_t k, Out&& out) { out("bead", double(k + 1), true); }
+  template <class Sim, class Record, class Out>
+  static void contact_fields(const Sim&, const Record& c, bool wall, Out&& out) {
+    out("contact_index", wall ? 1.0 : double(c.j + 1), true);
+  }
 };
 
 template <class Model>
