@@ -37,6 +37,7 @@ std::vector<Vec3> run(int threads) {
                           Vec3(0.01 * u(rng), 0.01 * u(rng), 0.01 * u(rng)), Vec3(u(rng), u(rng), u(rng)));
   for (int n = 0; n < 30; ++n) sim.step();
   BOOST_REQUIRE_GT(sim.pair_contacts().size(), 4096u);
+  BOOST_TEST_MESSAGE(sim.pair_contacts().size() << " grain contacts, " << sim.wall_contacts().size() << " on the floor");
   std::vector<Vec3> out = sim.particles.x;
   out.insert(out.end(), sim.particles.w.begin(), sim.particles.w.end());
   return out;

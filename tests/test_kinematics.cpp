@@ -1,0 +1,73 @@
+// Contact kinematics, Eqs. (1)-(6) (src/kinematics.hpp).
+#define BOOST_TEST_MODULE kinematics
+#include <boost/test/unit_test.hpp>
+
+#include "src/kinematics.hpp"
+
+using namespace dem;
+
+// Eq. (2): the velocity of grain 2's surface relative to grain 1's at the contact point C,
+// C = x1 + R1 u_n = x2 - R2 u_n. Grain i's surface moves there at v_i + w_i x (C - x_i).
+BOOST_AUTO_TEST_CASE(contact_velocity_is_surface_velocity_difference) {
+  const Vec3 u = Vec3(1, 2, -0.5).normalized(), v1(0.1, -0.2, 0.3), v2(-0.4, 0.1, 0.2);
+  const Vec3 w1(3, -1, 2), w2(-2, 5, 1);
+  const double R1 = 0.02, R2 = 0.035;
+  const Vec3 s1 = v1 + w1.cross(R1 * u), s2 = v2 + w2.cross(-R2 * u);
+  BOOST_CHECK_SMALL((contact_velocity(u, v1, v2, w1, w2, R1, R2) - (s2 - s1)).norm(), 1e-15);
+}
+
+BOOST_AUTO_TEST_CASE(rotation_takes_a_to_b) {
+  const Vec3 a = Vec3(1, 0.3, -0.2).normalized(), b = Vec3(0.8, 0.5, 0.1).normalized();
+  BOOST_CHECK_SMALL((rotate_with(a, b, a) - b).norm(), 1e-15);
+  const Vec3 t(0.3, -1, 2);
+  BOOST_CHECK_CLOSE_FRACTION(rotate_with(a, b, t).norm(), t.norm(), 1e-14);
+  const Vec3 axis = a.cross(b);  // the axis is left alone
+  BOOST_CHECK_SMALL((rotate_with(a, b, axis) - axis).norm(), 1e-15);
+}
+
+// Eq. (3) under a rigid rotation of a touching pair about an axis normal to the line of
+// centres: the grains do not move relative to each other at C (v_c = 0), so the spring must
+// only turn with the contact plane, keeping its length: after a quarter turn in 1000 steps it
+// is the initial spring turned by a quarter turn, to round-off (1e-12 per step).
+BOOST_AUTO_TEST_CASE(spring_follows_a_rigid_rotation) {
+  const double R = 0.01, W = 50.0, dt = (0.5 * pi / W) / 1000;  // quarter turn in 1000 steps
+  const Vec3 axis = Vec3(0.2, -0.3, 1).normalized();
+  const Vec3 d0 = Vec3(1, 0, 0).cross(axis).normalized() * 2 * R;  // centre 1 -> centre 2
+  auto rot = [&](double angle, const Vec3& x) { return Eigen::AngleAxisd(angle, axis) * x; };
+  const Vec3 spring0 = 1e-6 * (axis - axis.dot(d0.normalized()) * d0.normalized()).normalized() +
+                       2e-6 * axis.cross(d0).normalized();
+  Vec3 spring = spring0;
+  for (int k = 0; k < 1000; ++k) {
+    const Vec3 u_old = rot(W * k * dt, d0).normalized(), u_new = rot(W * (k + 1) * dt, d0).normalized();
+    const Vec3 d_mid = rot(W * (k + 0.5) * dt, d0);
+    // Rigid motion: v_i = W x (x_i - centre), w_i = W; the pair's centre is at rest.
+    const Vec3 om = W * axis, v1 = om.cross(-0.5 * d_mid), v2 = om.cross(0.5 * d_mid);
+    const Vec3 vc = contact_velocity(d_mid.normalized(), v1, v2, om, om, R, R);
+    BOOST_REQUIRE_SMALL(vc.norm(), 1e-13);
+    spring = transport_spring(spring, u_old, u_new, vc, dt).overlap;
+  }
+  BOOST_CHECK_SMALL((spring - rot(0.5 * pi, spring0)).norm(), 1e3 * 1e-12 * spring0.norm());
+  BOOST_CHECK_CLOSE_FRACTION(spring.norm(), spring0.norm(), 1e-12);
+}
+
+// Eq. (3) has the rotation u_n x du_n/dt only, which is normal to u_n: a rigid twist of the
+// pair about u_n itself does not turn the spring (README, "Eq. (3) and twisting"). As written:
+// spinning both grains about u_n leaves xi_t where it was.
+BOOST_AUTO_TEST_CASE(twist_about_the_normal_does_not_turn_the_spring) {
+  const double R = 0.01;
+  const Vec3 u = Vec3::UnitX(), om = 30.0 * u;  // both grains spin about the line of centres
+  const Vec3 vc = contact_velocity(u, Vec3::Zero(), Vec3::Zero(), om, om, R, R);
+  BOOST_CHECK_SMALL(vc.norm(), 1e-15);  // u x (R w) = 0 for w along u
+  const Vec3 spring0(0, 1e-6, 2e-6);
+  const Vec3 spring = transport_spring(spring0, u, u, vc, 1e-3).overlap;
+  BOOST_CHECK_SMALL((spring - spring0).norm(), 1e-20);
+}
+
+// Eq. (6): with u_n fixed, the spring is minus the time integral of the tangential v_c.
+BOOST_AUTO_TEST_CASE(spring_integrates_the_tangential_velocity) {
+  const Vec3 u = Vec3::UnitZ();
+  Vec3 spring = Vec3::Zero();
+  const Vec3 vc(0.3, -0.1, 0.7);  // the normal part does not enter xi_t
+  for (int k = 0; k < 10; ++k) spring = transport_spring(spring, u, u, vc, 1e-3).overlap;
+  BOOST_CHECK_SMALL((spring - Vec3(-3e-3, 1e-3, 0)).norm(), 1e-15);
+}
