@@ -9,7 +9,9 @@
 // one binary per (case, model).
 #pragma once
 
+#include <algorithm>
 #include <cstdint>
+#include <string>
 #include <stdexcept>
 #include <type_traits>
 #include <vector>
@@ -65,6 +67,7 @@ struct Contact {
   double normal_force = 0;     // phi_n
   double m_eff = 0;
   double work = 0;             // energy ledger: work done on the contact by the grains
+  bool jumped = false;         // u_n turned by more than 45 degrees in one step (see too_deep)
   std::uint64_t key() const { return (std::uint64_t(i) << 32) | j; }
 };
 
@@ -91,7 +94,12 @@ class Simulator {
 
   // One time step; the integrator decides the order of kicks, drifts and forces.
   void step() {
-    if (steps == 0) { prepare(); compute_forces(); }
+    if (steps == 0) {  // forces at t = 0; nothing has moved yet, so no spring increment
+      prepare();
+      spring_dt_ = 0.0;
+      compute_forces();
+    }
+    spring_dt_ = dt;
     Integrator::step(*this);
     time += dt;
     ++steps;
@@ -173,6 +181,7 @@ class Simulator {
   std::vector<Record> pairs_, wall_contacts_, next_, closed_pairs_, closed_walls_;
   PairList candidates_;
   double closed_work_ = 0, gravity_work_ = 0;
+  double spring_dt_ = 0;  // time over which springs move in this evaluation (0 at t = 0)
 
   void prepare() {
     const std::size_t n = particles.size();
@@ -210,7 +219,7 @@ class Simulator {
     if constexpr (tangential) {
       const Vec3 u_mid = (c.u + u).normalized();
       const Vec3 vc = contact_velocity(u_mid, v1, v2, w1, w2, R1, R2);
-      const TransportedSpring s = transport_spring(c.tangential.overlap, c.u, u, vc, dt);
+      const TransportedSpring s = transport_spring(c.tangential.overlap, c.u, u, vc, spring_dt_);
       TangentialGeometry tg{s.overlap, s.increment, Vec3::Zero(), m_t};
       if constexpr (needs_rate)
         tg.rate = -tangential_part(contact_velocity(u, v1r, v2r, w1r, w2r, R1, R2), u);  // Eq. (6)
@@ -219,6 +228,7 @@ class Simulator {
       c.tangential.force = ft;
       f += ft;
     }
+    c.jumped = c.u.dot(u) < std::sqrt(0.5);
     c.u = u;
     c.force = f;
     c.overlap = xi_n;
@@ -320,6 +330,20 @@ class Simulator {
     }
   }
 
+  // An overlap beyond half the smaller radius, or a contact normal that turns by more than 45
+  // degrees in one step, means the grains are going through each other (an impact too fast for
+  // the stiffness, or a step too long for the motion): Eqs. (1)-(2) then no longer describe two
+  // touching spheres, and every result after that would be meaningless. (Soft-sphere overlaps
+  // are meant to be a small fraction of the radius; the column's are 1e-4 of it.)
+  void check_contact(const Record& c, double radius, bool wall) const {
+    if (c.overlap <= 0.5 * radius && !c.jumped) return;
+    throw std::runtime_error("at t = " + fmt(time) + " s grain " + std::to_string(c.i) + " and " +
+                             (wall ? "wall " : "grain ") + std::to_string(c.j) +
+                             (c.jumped ? ": the contact normal turned by more than 45 degrees in one step"
+                                       : " overlap by " + fmt(c.overlap) + " m, more than half a radius") +
+                             "; the grains go through each other (contact too soft for this impact: shorter --t-c or lower speed)");
+  }
+
   // Newton's third law and the torques of Eq. (17), summed in contact order.
   void accumulate() {
     Particles& p = particles;
@@ -328,6 +352,7 @@ class Simulator {
       if constexpr (rotation) p.t[k].setZero();
     }
     for (const Record& c : pairs_) {
+      check_contact(c, std::min(p.R[c.i], p.R[c.j]), false);
       p.f[c.i] -= c.force;
       p.f[c.j] += c.force;
       if constexpr (rotation && tangential) {
@@ -338,6 +363,7 @@ class Simulator {
     }
     if constexpr (Scene::walls)
       for (const Record& c : wall_contacts_) {
+        check_contact(c, p.R[c.i], true);
         p.f[c.i] += c.force;
         if constexpr (rotation && tangential) p.t[c.i] -= p.R[c.i] * c.u.cross(c.force);
       }

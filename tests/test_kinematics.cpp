@@ -2,7 +2,9 @@
 #define BOOST_TEST_MODULE kinematics
 #include <boost/test/unit_test.hpp>
 
+#include "models/walton.hpp"
 #include "src/kinematics.hpp"
+#include "src/simulator.hpp"
 
 using namespace dem;
 
@@ -70,4 +72,21 @@ BOOST_AUTO_TEST_CASE(spring_integrates_the_tangential_velocity) {
   const Vec3 vc(0.3, -0.1, 0.7);  // the normal part does not enter xi_t
   for (int k = 0; k < 10; ++k) spring = transport_spring(spring, u, u, vc, 1e-3).overlap;
   BOOST_CHECK_SMALL((spring - Vec3(-3e-3, 1e-3, 0)).norm(), 1e-15);
+}
+
+// A contact that already overlaps at t = 0: the forces at t = 0 are evaluated before anything
+// moves, so they must not advance the spring; after one step it holds -v_c,t dt.
+BOOST_AUTO_TEST_CASE(spring_of_an_initial_overlap_starts_at_zero) {
+  struct Scene : SceneTraits {};
+  ContactSpec spec;
+  spec.mu = std::numeric_limits<double>::infinity();
+  Simulator<Walton, Scene> sim(Walton::Params::calibrate(spec), 1e-7);
+  const double R = 0.01;
+  sim.particles.add(Vec3::Zero(), R, 0.01);
+  sim.particles.add(Vec3(1.999 * R, 0, 0), R, 0.01, Vec3(0, 0.1, 0));
+  sim.step();
+  const auto& c = sim.pair_contacts().at(0);
+  // -v_c,t dt, v_c,t = 0.1 m/s along y at mid-step (the force of the first step changes it by
+  // a relative 1e-6 or so).
+  BOOST_CHECK_CLOSE_FRACTION(c.tangential.overlap.y(), -0.1 * 1e-7, 1e-4);
 }
