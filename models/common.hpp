@@ -101,7 +101,9 @@ inline void validate_common(const ContactSpec& s, bool tangential) {
   require(std::isfinite(s.e_n) && s.e_n > 0 && s.e_n <= 1, "--e-n", s.e_n, "0 < e_n <= 1");
   if (tangential)
     require(std::isfinite(s.e_t) && s.e_t > 0 && s.e_t <= 1, "--e-t", s.e_t, "0 < e_t <= 1");
-  require(std::isfinite(s.t_c) && s.t_c > 0, "--t-c", s.t_c, "t_c > 0 (seconds)");
+  // Stiffnesses go as 1/t_c^2: keep them finite.
+  require(std::isfinite(s.t_c) && s.t_c > 1e-150 && s.t_c < 1e150, "--t-c", s.t_c,
+          "0 < t_c (seconds, 1e-150 < t_c < 1e150)");
   require(!std::isnan(s.mu) && s.mu >= 0, "--mu", s.mu, "mu >= 0 (inf for a sticky contact)");
 }
 

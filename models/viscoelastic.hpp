@@ -6,8 +6,9 @@
 // and restore e_n, e_t. Eq. (22) prints c_t = -m_t ln(e_t)/t_c; the tangential equation (21)
 // has the same form as the normal one, so c_t = -2 m_t ln(e_t)/t_c: the printed value misses
 // the factor 2 (README, "Where the paper is wrong"; tests/test_calibration.cpp).
-// The force is kept as written, tensile in the last 2|ln e_n|/(pi^2+ln^2 e_n) of the contact,
-// because Eq. (22) relies on it; the Coulomb limit then allows no tangential force there.
+// The force is kept as written, tensile in the last (2/pi) atan(|ln e_n|/pi) of the contact (the
+// force (w^2 - g^2) sin wt + 2 g w cos wt vanishes at wt = pi - 2 atan(g/w)), because Eq. (22)
+// relies on it; the Coulomb limit then allows no tangential force there.
 #pragma once
 
 #include <algorithm>

@@ -134,6 +134,61 @@ BOOST_AUTO_TEST_CASE(pournin_single_contact) {
   });
 }
 
+// The paper's model in the tangential direction: Eq. (28) fixes only the loading time, so the
+// tangential path (loading t_c/2, 2a, 2b with alpha_t, e_t) does not end when the normal one
+// does unless both unload alike (e_t = e_n, alpha_t = alpha). A sticky wall impact then ends
+// with the tangential spring part way down its path: the measured e_t is -s'(T_n)/s'(0) of the
+// scalar law's motion at the normal contact's end T_n, not e_t, and the spring still pulls
+// when the contact opens. Solved piecewise in units V = s'(0) = 1 and 1/omega_1 (omega_1 =
+// pi/t_c in both directions, per unit effective mass):
+//   loading  s = sin t;  2a  s - s0 = (s_M/b) cos(sqrt(b) tau);  2b  harmonic at sqrt(alpha).
+// Returns e_t and the force per unit mass left at T_n.
+std::pair<double, double> predicted_pournin_e_t(double e2, double a, double T) {
+  const double b = Pournin::single_contact_k2a_ratio(a, e2);
+  if (T <= 0.5 * pi) return {-std::cos(T), std::sin(T)};
+  const double r = (1 - e2) / (1 - a), ta = std::acos(a * (1 - e2) / (1 - a)) / std::sqrt(b);
+  double tau = T - 0.5 * pi;
+  if (tau <= ta) return {std::sin(std::sqrt(b) * tau) / std::sqrt(b), std::cos(std::sqrt(b) * tau)};
+  tau -= ta;
+  const double vx = -std::sqrt(e2 - a * r * r), wb = std::sqrt(a);
+  const double s_end = r * std::cos(wb * tau) + vx / wb * std::sin(wb * tau);
+  return {r * wb * std::sin(wb * tau) - vx * std::cos(wb * tau), a * s_end};
+}
+
+BOOST_AUTO_TEST_CASE(pournin_tangential_restitution) {
+  const Pournin::Params pn = Pournin::Params::calibrate(config(0.01, true, 35, 0.5).spec);
+  const double T_n = Pournin::single_contact_duration(pn) * std::sqrt(pn.k1n);  // in 1/omega_1
+  const double sticky = std::numeric_limits<double>::infinity();
+  // Matched unloadings: e_t comes out as calibrated, second order. The two springs reach zero
+  // within a step of each other; if the tangential one gets there first it loads anew in the
+  // opposite direction for at most a step, an error of at most (omega dt)^2/2 more.
+  check_convergence("pournin wall e_t, e_t = e_n", 2, [](double h) { return 2 * continuous(h); },
+                    [&](double h, double ph) {
+                      collision::Config c = config(h, ph, true, 35, sticky);
+                      c.spec.e_t = 0.9;
+                      c.spec.alpha_t = 0.5;
+                      return collision::run<Pournin>(c).e_t - 0.9;
+                    });
+  // e_t = 0.7, alpha_t = 0.4 (the suite's default): the prediction, not 0.7. The spring force
+  // f left at T_n vanishes at once when the contact opens, a jump, so the error is first order
+  // (as for the viscoelastic dashpot). We check the order of the error envelope, and that at
+  // dt = t_c/800 the run is ten times closer to the prediction than the prediction is to 0.7.
+  const auto [predicted, f_end] = predicted_pournin_e_t(0.49, 0.4, T_n);
+  BOOST_TEST_MESSAGE("predicted e_t " << predicted << ", spring force left " << f_end);
+  std::vector<double> lh, le;
+  for (double h : {1.0 / 100, 1.0 / 200, 1.0 / 400, 1.0 / 800}) {
+    double e = 0;
+    for (int j = 0; j < 16; ++j)
+      e = std::max(e, std::abs(collision::run<Pournin>(config(h * (1 + j / 16.0), std::fmod(0.5 + 0.618034 * j, 1.0), true, 35, sticky)).e_t - predicted));
+    lh.push_back(std::log(h));
+    le.push_back(std::log(e));
+  }
+  const double order = (le.front() - le.back()) / (lh.front() - lh.back());
+  BOOST_TEST_INFO("observed order " << order);
+  BOOST_CHECK(order > 0.7 && order < 1.3);
+  BOOST_CHECK_LT(std::exp(le.back()), 0.1 * std::abs(predicted - 0.7));
+}
+
 // The start of the contact is found on the free flight before it: exact, not rounded to dt.
 BOOST_AUTO_TEST_CASE(contact_start_is_located_within_the_step) {
   for (bool wall : {false, true}) {

@@ -23,7 +23,7 @@ column::Config config(double gap) {
 // their paths (Walton: e^2 = k1/k2 whatever the maximum; Eqs. 26-27), to round-off. The
 // viscoelastic path is a sampled dashpot with jumps at touch and release, whose restitution
 // error is at most -ln(e)(1+e) dt/t_c (tests/test_collision.cpp); 1 - e^2 then moves by at
-// most 2 e times that.
+// most 2 e times that (a loose bound: the ledger's ratio is observed within 2e-5).
 BOOST_AUTO_TEST_CASE_TEMPLATE(single_contacts_dissipate_one_minus_e2, Model, Models) {
   const auto r = column::run<Model>(config(5e-4));
   const double e = 0.9, h = 1.0 / 200;

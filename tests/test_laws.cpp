@@ -158,16 +158,31 @@ BOOST_AUTO_TEST_CASE(alpha_above_e2_returns_more_than_brought) {
     const double returned = phi * xi - 0.5 * k2a * xi * xi;         // never reaches the knee
     BOOST_CHECK_GT(returned, E);
   }
-  // At or below the bound the knee lies in [0, xi] and e^2 E comes back.
+  // At or below the bound the knee lies in [0, xi] and the law gives back e^2 E (see
+  // pournin_single_cycle_returns_e2_E).
   for (double alpha : {0.1, 0.5, 0.81}) {
     const double xx = (phi * xi - 2 * e2 * E) / (phi - alpha * k1 * xi);
     BOOST_CHECK_GE(xx, 0.0);
     BOOST_CHECK_LE(xx, xi * (1 + 1e-12));
   }
-  // What the paper prints (alpha <= 1 - e^2) is not the bound: alpha = 0.5 at e_n = 0.9, the
-  // value of its own Fig. 5 and 7, breaks it but is admissible.
-  BOOST_CHECK_GT(0.5, 1 - e2);
-  BOOST_CHECK_LE(0.5, e2);
+}
+
+// What the implemented law does above the bound (alpha in (e^2, 1), Params refuses it, so the
+// coefficients are built by hand): its drop to 2b keeps it from creating energy, but it gives
+// back alpha E, not e^2 E: the contact restitutes sqrt(alpha) instead of e_n, so the
+// calibration cannot be met. That, not energy creation, is why Params refuses alpha > e_n^2.
+BOOST_AUTO_TEST_CASE(law_above_the_bound_misses_its_restitution) {
+  const double e2 = 0.81;
+  for (double alpha : {0.85, 0.9, 0.99}) {
+    const PourninLaw::Coeffs c{1e5, alpha * 1e5, e2};
+    PourninLaw::State s{};
+    for (int k = 1; k <= 100; ++k) PourninLaw::advance(c, s, 1e-6 * k);
+    const double E = s.E;
+    for (int k = 99; k >= 0; --k) PourninLaw::advance(c, s, 1e-6 * k);
+    BOOST_CHECK_EQUAL(s.clamped_drop, 1);
+    BOOST_CHECK_CLOSE_FRACTION(s.ledger.work_returned, alpha * E, 1e-12);
+    BOOST_CHECK_GT(s.ledger.work_returned, e2 * E * 1.04);
+  }
 }
 
 // Sec. VI: "E_d / E = 1 - e^2 independently of the loading-unloading history". With E the

@@ -8,8 +8,10 @@
 //  - Walton: loading along k1 to xi_1 = 2mg/k1 (force 2mg), then the bead oscillates for ever
 //    on the elastic line of slope k2 between xi_1 - 2mg/k2 (force 0) and xi_1 (force 2mg):
 //    that line is elastic, nothing is dissipated, the bead never settles;
-//  - the paper's model: every reversal dissipates, the bead settles after a time t_e that
-//    depends on alpha.
+//  - the paper's model: not what Fig. 6 shows. After a rebound on 2b the bead reloads at
+//    k(1), and Eq. (27) then puts the next knee on the reversal point: the unloading retraces
+//    the reloading line and nothing is dissipated. The bead falls into an undamped cycle (exact
+//    at alpha = 1/2, tests/test_bead_on_plane.cpp) and never settles: there is no t_e.
 // t_e is the time after which |phi/(mg) - 1| stays below --tolerance for the rest of the run.
 #pragma once
 
