@@ -28,6 +28,7 @@ expect_refusal --e-n      column-walton --e-n abc
 expect_refusal --e-t      collision-pournin --e-t -0.2
 expect_refusal --t-c      column-viscoelastic --t-c -1e-4
 expect_refusal --t-c      bead_on_plane-pournin --t-c 0
+expect_refusal --t-c      collision-walton --t-c 1e-300
 expect_refusal --mu       collision-walton --mu -0.1
 expect_refusal --alpha    column-pournin --alpha 0.9
 expect_refusal --alpha    bead_on_plane-pournin --e-n 0.9 --alpha 0.9 --vtk-every 10
