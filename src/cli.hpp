@@ -15,6 +15,7 @@
 #include <string>
 
 #include "../models/common.hpp"
+#include "vtk_output.hpp"
 
 namespace dem::cli {
 
@@ -45,6 +46,19 @@ inline void add_vtk_options(po::options_description& d, VtkConfig& v) {
        "write particles/contacts/walls for ParaView every N steps into OUT/vtk (0: off)")
       ("vtk-ascii", po::bool_switch(&v.ascii), "ASCII VTK files (debugging)")
       ("vtk-no-compress", po::bool_switch(&v.no_compress), "no zlib compression");
+}
+// The output hook for a validated --vtk-every (files appear only once the run starts).
+inline VtkOutput vtk_output(const VtkConfig& v, const std::string& out) {
+  require(v.every >= 0, "--vtk-every", double(v.every), "vtk_every >= 0 (steps; 0 = off)");
+  return VtkOutput(std::filesystem::path(out) / "vtk", v.every, {v.ascii, !v.no_compress});
+}
+// What every summary reports of the run's cost.
+inline void add_run_cost(nlohmann::json& j, long steps, double seconds, const VtkOutput& vtk) {
+  j["steps"] = steps;
+  j["wall_seconds"] = seconds;
+  j["vtk_frames"] = vtk.frames();
+  j["vtk_seconds"] = vtk.seconds();
+  j["vtk_fraction"] = vtk.seconds() / seconds;
 }
 
 inline nlohmann::json spec_json(const ContactSpec& s, bool tangential) {

@@ -252,7 +252,8 @@ class Simulator {
 
   // Merge the candidates (visit(emit) calls emit(i, j) in ascending order) with last step's
   // sorted contacts: histories survive, new contacts start empty with u_n = normal(i, j), those
-  // whose overlap(i, j) is gone close. Linear in the number of contacts.
+  // whose overlap(i, j) is gone close, and the kept ones carry this step's overlap. Linear in
+  // the number of contacts.
   template <class Visit, class Overlap, class Normal, class Rate>
   void merge(std::vector<Record>& list, std::vector<Record>& closed, Visit&& visit, Overlap&& overlap,
              Normal&& normal, Rate&& rate) {
@@ -263,7 +264,8 @@ class Simulator {
       const std::uint64_t key = (std::uint64_t(i) << 32) | j;
       for (; old != list.end() && old->key() < key; ++old) close(*old, rate(*old), closed);
       const bool known = old != list.end() && old->key() == key;
-      if (overlap(i, j) > 0.0) {
+      const double xi_n = overlap(i, j);
+      if (xi_n > 0.0) {
         if (known) next_.push_back(*old);
         else {
           Record c;
@@ -272,6 +274,7 @@ class Simulator {
           c.u = normal(i, j);
           next_.push_back(c);
         }
+        next_.back().overlap = xi_n;  // this step's, for the evaluation
       } else if (known) {
         close(*old, rate(*old), closed);
       }
@@ -298,11 +301,10 @@ class Simulator {
     for (long k = 0; k < n; ++k) {
       Record& c = pairs_[k];
       const std::uint32_t i = c.i, j = c.j;
-      const Vec3 d = p.x[j] - p.x[i];
-      const double dist = d.norm();
+      const double dist = p.R[i] + p.R[j] - c.overlap;  // the merge measured it
       const double m_eff = effective_mass(p.m[i], p.m[j]);
       const double m_t = tangential_mass(m_eff, r2_over_I(i), r2_over_I(j));
-      evaluate(c, d / dist, p.R[i] + p.R[j] - dist, m_eff, m_t, p.v[i], spin(i), p.R[i], p.v[j],
+      evaluate(c, (p.x[j] - p.x[i]) / dist, c.overlap, m_eff, m_t, p.v[i], spin(i), p.R[i], p.v[j],
                spin(j), p.R[j], vr(i), wr(i), vr(j), wr(j));
     }
   }
@@ -325,7 +327,7 @@ class Simulator {
     for (Record& c : wall_contacts_) {
       const std::uint32_t i = c.i;
       const double m_t = tangential_mass(p.m[i], 0.0, r2_over_I(i));
-      evaluate(c, walls[c.j].normal, p.R[i] - height(i, c.j), p.m[i], m_t, zero, zero, 0.0, p.v[i], spin(i), p.R[i], zero,
+      evaluate(c, walls[c.j].normal, c.overlap, p.m[i], m_t, zero, zero, 0.0, p.v[i], spin(i), p.R[i], zero,
                zero, vr(i), wr(i));
     }
   }

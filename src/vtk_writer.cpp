@@ -44,10 +44,6 @@ vtkSmartPointer<vtkDataArray> make_array(const Field& f, std::size_t count) {
   return a;
 }
 
-void rename_over(const std::filesystem::path& from, const std::filesystem::path& to) {
-  std::filesystem::rename(from, to);
-}
-
 }  // namespace
 
 Series::Series(std::filesystem::path dir, std::string name, Options opt)
@@ -111,7 +107,7 @@ void Series::write(double time, const Mesh& m) {
     o.write(bytes.data(), static_cast<std::streamsize>(bytes.size()));
     if (!o) throw std::runtime_error("cannot write " + tmp.string());
   }
-  rename_over(tmp, path);
+  std::filesystem::rename(tmp, path);
   frames_.emplace_back(time, file.str());
 
   std::ostringstream pvd;
@@ -127,7 +123,7 @@ void Series::write(double time, const Mesh& m) {
     o << pvd.str();
     if (!o) throw std::runtime_error("cannot write " + pvd_tmp.string());
   }
-  rename_over(pvd_tmp, pvd_path);
+  std::filesystem::rename(pvd_tmp, pvd_path);
 }
 
 Mesh read_vtu(const std::filesystem::path& file) {

@@ -7,7 +7,6 @@
 #include "../../models/viscoelastic.hpp"
 #include "../../models/walton.hpp"
 #include "../../src/cli.hpp"
-#include "../../src/vtk_output.hpp"
 #include "bead_on_plane.hpp"
 #include "selected_model.hpp"
 
@@ -32,8 +31,7 @@ int main(int argc, char** argv) {
     cli::add_contact_options(d, cfg.spec, false);
     if (!cli::parse(argc, argv, d)) return 0;
 
-    require(vtk_cfg.every >= 0, "--vtk-every", double(vtk_cfg.every), "vtk_every >= 0 (steps; 0 = off)");
-    VtkOutput vtk(std::filesystem::path(out) / "vtk", vtk_cfg.every, {vtk_cfg.ascii, !vtk_cfg.no_compress});
+    VtkOutput vtk = cli::vtk_output(vtk_cfg, out);
     cli::Stopwatch clock;
     const auto r = bead_on_plane::run<SelectedModel>(cfg, vtk);
     const double seconds = clock.seconds();
@@ -50,9 +48,7 @@ int main(int argc, char** argv) {
                      {"late_overlap_range", r.late_overlap_range},
                      {"late_force_range_over_weight", r.late_force_range},
                      {"reversals", r.reversals}, {"clamped_unloadings", r.clamped},
-                     {"energy_balance_error", r.energy_balance_error},
-                     {"steps", r.steps}, {"wall_seconds", seconds}, {"vtk_frames", vtk.frames()},
-                     {"vtk_seconds", vtk.seconds()}, {"vtk_fraction", vtk.seconds() / seconds}};
+                     {"energy_balance_error", r.energy_balance_error}};
     // What the derivations predict (README, "The bead on a plane").
     if constexpr (std::is_same_v<SelectedModel, Viscoelastic>) {
       const auto p = Viscoelastic::Params::calibrate(cfg.spec, false);
@@ -63,6 +59,7 @@ int main(int argc, char** argv) {
       j["predicted_overlap_max"] = 2 * mg / k1;
       j["predicted_overlap_min"] = 2 * mg / k1 - 2 * mg / k2;
     }
+    cli::add_run_cost(j, r.steps, seconds, vtk);
     const auto dir = cli::output_dir(out);
     cli::write_json(dir / "summary.json", j);
     std::ostringstream csv;

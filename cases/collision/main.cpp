@@ -3,7 +3,6 @@
 #include <iostream>
 
 #include "../../src/cli.hpp"
-#include "../../src/vtk_output.hpp"
 #include "collision.hpp"
 #include "selected_model.hpp"
 
@@ -27,8 +26,7 @@ int main(int argc, char** argv) {
     cli::add_contact_options(d, cfg.spec, true);
     if (!cli::parse(argc, argv, d)) return 0;
 
-    require(vtk_cfg.every >= 0, "--vtk-every", double(vtk_cfg.every), "vtk_every >= 0 (steps; 0 = off)");
-    VtkOutput vtk(std::filesystem::path(out) / "vtk", vtk_cfg.every, {vtk_cfg.ascii, !vtk_cfg.no_compress});
+    VtkOutput vtk = cli::vtk_output(vtk_cfg, out);
     cli::Stopwatch clock;
     const collision::Result r = collision::run<SelectedModel>(cfg, vtk);  // validates first
     const double seconds = clock.seconds();
@@ -51,10 +49,8 @@ int main(int argc, char** argv) {
                      {"tangential_work_in", r.tangential.work_in},
                      {"tangential_work_returned", r.tangential.work_returned},
                      {"tangential_dissipated", r.tangential.dissipated()},
-                     {"slid", r.slid},
-                     {"steps", r.steps},
-                     {"wall_seconds", seconds}, {"vtk_frames", vtk.frames()},
-                     {"vtk_seconds", vtk.seconds()}, {"vtk_fraction", vtk.seconds() / seconds}};
+                     {"slid", r.slid}};
+    cli::add_run_cost(j, r.steps, seconds, vtk);
     const auto dir = cli::output_dir(out);
     cli::write_json(dir / "summary.json", j);
     std::cout << "e_n = " << r.e_n << "  e_t = " << r.e_t << "  t_c = " << r.t_c << " s  ("

@@ -5,7 +5,6 @@
 #include <sstream>
 
 #include "../../src/cli.hpp"
-#include "../../src/vtk_output.hpp"
 #include "column.hpp"
 #include "selected_model.hpp"
 
@@ -47,8 +46,7 @@ int main(int argc, char** argv) {
     if (!cli::parse(argc, argv, d)) return 0;
     if (!record.empty()) cfg.record = parse_list(record);
 
-    require(vtk_cfg.every >= 0, "--vtk-every", double(vtk_cfg.every), "vtk_every >= 0 (steps; 0 = off)");
-    VtkOutput vtk(std::filesystem::path(out) / "vtk", vtk_cfg.every, {vtk_cfg.ascii, !vtk_cfg.no_compress});
+    VtkOutput vtk = cli::vtk_output(vtk_cfg, out);
     cli::Stopwatch clock;
     const column::Result r = column::run<SelectedModel>(cfg, vtk);  // validates before any output
     const double seconds = clock.seconds();
@@ -74,9 +72,9 @@ int main(int argc, char** argv) {
                      {"epsilon", r.epsilon}, {"ke_initial", r.ke_initial}, {"ke_final", r.ke_final},
                      {"energy_balance_error", r.energy_balance_error},
                      {"path_balance_error", r.path_balance_error},
-                     {"end_time", r.end_time}, {"steps", r.steps}, {"wall_seconds", seconds}, {"vtk_frames", vtk.frames()},
-                     {"vtk_seconds", vtk.seconds()}, {"vtk_fraction", vtk.seconds() / seconds},
+                     {"end_time", r.end_time},
                      {"contacts", contacts}};
+    cli::add_run_cost(j, r.steps, seconds, vtk);
     const auto dir = cli::output_dir(out);
     cli::write_json(dir / "summary.json", j);
     if (!cfg.record.empty()) {
