@@ -121,7 +121,7 @@ Mesh contact_mesh(const Sim& sim) {
     m.cells.push_back({n, n + 1});
   };
   for (const auto& c : sim.pair_contacts()) {
-    line(p.x[c.i], p.x[c.j]);
+    line(p.x[c.i], sim.partner_position(c));  // across the periodic boundary if need be
     describe(c, -1);
   }
   for (const auto& c : sim.wall_contacts()) {
