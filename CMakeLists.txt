@@ -46,7 +46,8 @@ set(DEM_MODELS
 set(DEM_CASES
   collision
   column
-  bead_on_plane)
+  bead_on_plane
+  benchmark)
 
 foreach(model ${DEM_MODELS})
   string(REPLACE ":" ";" parts ${model})

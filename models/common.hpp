@@ -49,6 +49,16 @@ struct ContactSpec {
   double alpha_t = std::numeric_limits<double>::quiet_NaN();  // tangential; NaN: same as alpha
 };
 
+// The state of a law that needs none (the viscoelastic force without its bookkeeping).
+struct NoState {};
+
+// Models may keep their bookkeeping (energy ledger, counters) optional: Model::bookkeeping
+// says whether this variant keeps it, Model::variant<bool> names the other one.
+template <class Model>
+constexpr bool keeps_books() {
+  if constexpr (requires { Model::bookkeeping; }) return Model::bookkeeping; else return true;
+}
+
 // Force-overlap branches, for output and tests (Fig. 2).
 enum class Branch : int {
   none = 0,

@@ -28,12 +28,16 @@ struct ScalarTangential {
       Law::restart_at(c, s, 0.0);
     }
     const double len = g.overlap.norm();
-    const Ledger before = s.ledger;
+    constexpr bool books = requires { s.ledger; };
+    Ledger before;
+    if constexpr (books) before = s.ledger;
     const double f_before = s.phi, len_before = s.xi;
     double f = Law::advance(c, s, len);
     if (f > limit) {  // decision 1
-      s.ledger = before;
-      s.ledger.add(0.5 * (f_before + limit) * (len - len_before), len > len_before);
+      if constexpr (books) {
+        s.ledger = before;
+        s.ledger.add(0.5 * (f_before + limit) * (len - len_before), len > len_before);
+      }
       const double cut = limit / c.k1;
       Law::restart_at(c, s, cut);
       s.branch = Branch::sliding;

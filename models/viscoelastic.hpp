@@ -13,59 +13,75 @@
 
 #include <algorithm>
 #include <cmath>
+#include <type_traits>
 
 #include "common.hpp"
 
 namespace dem {
 
-struct Viscoelastic {
+// Stiffness and damping per unit effective mass (k = kn m_eff, c = cn m_eff): one set of
+// parameters serves every pair, whatever its masses (Sec. III, Eq. 22).
+struct ViscoelasticParams {
+  double kn = 0, cn = 0, kt = 0, ct = 0, mu = 0;
+
+  static ViscoelasticParams calibrate(const ContactSpec& s, bool tangential = true) {
+    validate_common(s, tangential);
+    const double ln_n = std::log(s.e_n), ln_t = std::log(s.e_t);
+    ViscoelasticParams p;
+    p.kn = (pi * pi + ln_n * ln_n) / (s.t_c * s.t_c);
+    p.cn = -2.0 * ln_n / s.t_c;
+    p.kt = (pi * pi + ln_t * ln_t) / (s.t_c * s.t_c);
+    p.ct = -2.0 * ln_t / s.t_c;
+    p.mu = s.mu;
+    return p;
+  }
+};
+
+// Bookkeeping: the energy ledger and the reversal count of each contact (on by default); a
+// scene that does not report them takes Viscoelastic::variant<false>, whose force law is the
+// same and whose per-contact state is empty.
+template <bool Bookkeeping = true>
+struct ViscoelasticT {
   static constexpr const char* name = "viscoelastic";
   static constexpr bool needs_rate = true;   // the dashpot needs dxi/dt
   static constexpr bool hysteretic = false;  // no branches
+  static constexpr bool bookkeeping = Bookkeeping;
+  template <bool B> using variant = ViscoelasticT<B>;
 
-  // Stiffness and damping per unit effective mass (k = kn m_eff, c = cn m_eff): one set of
-  // parameters serves every pair, whatever its masses (Sec. III, Eq. 22).
-  struct Params {
-    double kn = 0, cn = 0, kt = 0, ct = 0, mu = 0;
+  using Params = ViscoelasticParams;
 
-    static Params calibrate(const ContactSpec& s, bool tangential = true) {
-      validate_common(s, tangential);
-      const double ln_n = std::log(s.e_n), ln_t = std::log(s.e_t);
-      Params p;
-      p.kn = (pi * pi + ln_n * ln_n) / (s.t_c * s.t_c);
-      p.cn = -2.0 * ln_n / s.t_c;
-      p.kt = (pi * pi + ln_t * ln_t) / (s.t_c * s.t_c);
-      p.ct = -2.0 * ln_t / s.t_c;
-      p.mu = s.mu;
-      return p;
-    }
-  };
-
-  struct NormalState {
+  struct NormalBook {
     double xi = 0, phi = 0;  // last sample, for the trapezoid of the ledger
     bool fresh = true;       // not evaluated yet
     bool unloading = false;
     int reversals = 0;
     Ledger ledger;
   };
-  struct TangentialState {
+  struct TangentialBook {
     Vec3 phi = Vec3::Zero();
     bool fresh = true;
     Branch branch = Branch::none;  // sliding while on the Coulomb limit
     Ledger ledger;
   };
+  struct TangentialLean {
+    Branch branch = Branch::none;
+  };
+  using NormalState = std::conditional_t<Bookkeeping, NormalBook, NoState>;
+  using TangentialState = std::conditional_t<Bookkeeping, TangentialBook, TangentialLean>;
 
   static double normal_force(const Params& p, NormalState& s, const NormalGeometry& g) {
     const double k = p.kn * g.m_eff, c = p.cn * g.m_eff;
     const double phi = k * g.overlap + c * g.rate;
-    if (s.fresh) s.phi = c * g.rate;  // first touch: the path starts at (0, c xi'), the dashpot's jump
-    s.fresh = false;
-    const bool up = g.overlap > s.xi, down = g.overlap < s.xi;
-    if ((up && s.unloading) || (down && !s.unloading)) { s.unloading = down; ++s.reversals; }
-    s.ledger.add(0.5 * (s.phi + phi) * (g.overlap - s.xi), up);
-    s.xi = g.overlap;
-    s.phi = phi;
-    s.ledger.stored = 0.5 * k * g.overlap * g.overlap;
+    if constexpr (Bookkeeping) {
+      if (s.fresh) s.phi = c * g.rate;  // first touch: the path starts at (0, c xi'), the dashpot's jump
+      s.fresh = false;
+      const bool up = g.overlap > s.xi, down = g.overlap < s.xi;
+      if ((up && s.unloading) || (down && !s.unloading)) { s.unloading = down; ++s.reversals; }
+      s.ledger.add(0.5 * (s.phi + phi) * (g.overlap - s.xi), up);
+      s.xi = g.overlap;
+      s.phi = phi;
+      s.ledger.stored = 0.5 * k * g.overlap * g.overlap;
+    }
     return phi;
   }
 
@@ -74,27 +90,29 @@ struct Viscoelastic {
   static Vec3 tangential_force(const Params& p, TangentialState& s, TangentialGeometry& g,
                                double normal_force) {
     const double k = p.kt * g.m_t, c = p.ct * g.m_t;
-    const Vec3 old = g.overlap - g.increment;
+    const Vec3 old = g.overlap - g.increment;  // the ledger's: loading if the spring grows
     const bool loading = g.overlap.squaredNorm() > old.squaredNorm();
     Vec3 f = k * g.overlap + c * g.rate;
-    if (s.fresh) s.phi = c * g.rate;  // first touch, as in the normal direction
-    s.fresh = false;
-    const double limit = coulomb_limit(p.mu, normal_force), fn = f.norm();
-    const bool sliding = fn > limit;
+    const double limit = coulomb_limit(p.mu, normal_force), f2 = f.squaredNorm();
+    const bool sliding = f2 > limit * limit;
     s.branch = sliding ? Branch::sliding : Branch::none;
     if (sliding) {
-      f *= limit / fn;
+      f *= limit / std::sqrt(f2);
       g.overlap = (f - c * g.rate) / k;
     }
-    s.ledger.add(0.5 * (s.phi + f).dot(g.increment), loading);
-    s.phi = f;
-    s.ledger.stored = 0.5 * k * g.overlap.squaredNorm();
+    if constexpr (Bookkeeping) {
+      if (s.fresh) s.phi = c * g.rate;  // first touch, as in the normal direction
+      s.fresh = false;
+      s.ledger.add(0.5 * (s.phi + f).dot(g.increment), loading);
+      s.phi = f;
+      s.ledger.stored = 0.5 * k * g.overlap.squaredNorm();
+    }
     return f;
   }
 
   // Per-contact output (ParaView): nothing beyond the engine's fields for the normal law.
   template <class Out> static void output(const NormalState& s, Out&& out) {
-    out("reversals", s.reversals, true);
+    if constexpr (Bookkeeping) out("reversals", s.reversals, true);
   }
   template <class Out> static void output_tangential(const TangentialState& s, Out&& out) {
     out("tangential_branch", static_cast<int>(s.branch), true);
@@ -115,5 +133,6 @@ struct Viscoelastic {
     return dt;
   }
 };
+using Viscoelastic = ViscoelasticT<>;
 
 }  // namespace dem

@@ -17,6 +17,7 @@
 #include <algorithm>
 #include <cmath>
 #include <limits>
+#include <type_traits>
 
 #include "common.hpp"
 #include "piecewise.hpp"
@@ -24,18 +25,24 @@
 
 namespace dem {
 
-struct WaltonLaw {
+// Bookkeeping (the energy ledger and the reversal count) is kept only when asked for; the path
+// itself needs the last point, the elastic line and the direction.
+template <bool Bookkeeping = true>
+struct WaltonLawT {
   struct Coeffs {
     double k1, k2;  // loading and elastic slopes of this contact (N/m)
   };
-  struct State {
+  struct Path {
     double xi = 0, phi = 0;  // last point of the path
     double ax = 0, af = 0;   // a point of the current elastic line (slope k2)
     bool unloading = false;
-    int reversals = 0;
     Branch branch = Branch::loading;
+  };
+  struct Book : Path {
+    int reversals = 0;
     Ledger ledger;
   };
+  using State = std::conditional_t<Bookkeeping, Book, Path>;
 
   static double line(const Coeffs& c, const State& s, double x) { return s.af + c.k2 * (x - s.ax); }
 
@@ -49,22 +56,24 @@ struct WaltonLaw {
     const bool up = x > s.xi, down = x < s.xi;
     if (down && !s.unloading) {
       s.unloading = true;
-      ++s.reversals;
+      if constexpr (Bookkeeping) ++s.reversals;
       if (s.phi > 0.0) { s.ax = s.xi; s.af = s.phi; }
     } else if (up && s.unloading) {
       s.unloading = false;
-      ++s.reversals;
+      if constexpr (Bookkeeping) ++s.reversals;
     }
-    const double nan = std::numeric_limits<double>::quiet_NaN();
-    const std::array<double, 2> kinks{
-        c.k2 != c.k1 ? (s.af - c.k2 * s.ax) / (c.k1 - c.k2) : nan,  // elastic line meets k1 xi
-        s.ax - s.af / c.k2};                                          // elastic line meets 0
-    const double dw = integrate_linear_pieces([&](double q) { return force_at(c, s, q); },
-                                              s.xi, x, kinks);
-    s.ledger.add(dw, up);
+    if constexpr (Bookkeeping) {
+      const double nan = std::numeric_limits<double>::quiet_NaN();
+      const std::array<double, 2> kinks{
+          c.k2 != c.k1 ? (s.af - c.k2 * s.ax) / (c.k1 - c.k2) : nan,  // elastic line meets k1 xi
+          s.ax - s.af / c.k2};                                          // elastic line meets 0
+      const double dw = integrate_linear_pieces([&](double q) { return force_at(c, s, q); },
+                                                s.xi, x, kinks);
+      s.ledger.add(dw, up);
+    }
     s.xi = x;
     s.phi = force_at(c, s, x);
-    s.ledger.stored = 0.5 * s.phi * s.phi / c.k2;  // the elastic line down to zero force
+    if constexpr (Bookkeeping) s.ledger.stored = 0.5 * s.phi * s.phi / c.k2;  // the elastic line down to zero force
     if (s.phi <= 0.0) s.branch = Branch::force_free;
     else if (s.unloading) s.branch = Branch::unloading;
     else s.branch = line(c, s, x) < c.k1 * x ? Branch::reloading : Branch::loading;
@@ -78,53 +87,60 @@ struct WaltonLaw {
     s.ax = s.af = 0.0;
     s.unloading = false;
     s.branch = x > 0 ? Branch::loading : Branch::none;
-    s.ledger.stored = 0.5 * s.phi * s.phi / c.k2;
+    if constexpr (Bookkeeping) s.ledger.stored = 0.5 * s.phi * s.phi / c.k2;
+  }
+};
+using WaltonLaw = WaltonLawT<>;
+
+// Slopes per unit effective mass (Eq. 24): k = kappa m_eff (normal), kappa m_t (tangential).
+struct WaltonParams {
+  double k1n = 0, k2n = 0, k1t = 0, k2t = 0, mu = 0;
+
+  static WaltonParams calibrate(const ContactSpec& s, bool tangential = true) {
+    validate_common(s, tangential);
+    auto k1 = [&](double e) { const double w = pi * (1.0 + e) / (2.0 * s.t_c); return w * w; };
+    WaltonParams p;
+    p.k1n = k1(s.e_n);
+    p.k2n = p.k1n / (s.e_n * s.e_n);
+    p.k1t = k1(s.e_t);
+    p.k2t = p.k1t / (s.e_t * s.e_t);
+    p.mu = s.mu;
+    return p;
   }
 };
 
-struct Walton {
+template <bool Bookkeeping = true>
+struct WaltonT {
   static constexpr const char* name = "walton";
   static constexpr bool needs_rate = false;
   static constexpr bool hysteretic = true;
+  static constexpr bool bookkeeping = Bookkeeping;
+  template <bool B> using variant = WaltonT<B>;
+  using Law = WaltonLawT<Bookkeeping>;
 
-  // Slopes per unit effective mass (Eq. 24): k = kappa m_eff (normal), kappa m_t (tangential).
-  struct Params {
-    double k1n = 0, k2n = 0, k1t = 0, k2t = 0, mu = 0;
+  using Params = WaltonParams;
 
-    static Params calibrate(const ContactSpec& s, bool tangential = true) {
-      validate_common(s, tangential);
-      auto k1 = [&](double e) { const double w = pi * (1.0 + e) / (2.0 * s.t_c); return w * w; };
-      Params p;
-      p.k1n = k1(s.e_n);
-      p.k2n = p.k1n / (s.e_n * s.e_n);
-      p.k1t = k1(s.e_t);
-      p.k2t = p.k1t / (s.e_t * s.e_t);
-      p.mu = s.mu;
-      return p;
-    }
-  };
+  using NormalState = typename Law::State;
+  using TangentialState = typename Law::State;
 
-  using NormalState = WaltonLaw::State;
-  using TangentialState = WaltonLaw::State;
-
-  static WaltonLaw::Coeffs normal_coeffs(const Params& p, double m_eff) {
+  static typename Law::Coeffs normal_coeffs(const Params& p, double m_eff) {
     return {p.k1n * m_eff, p.k2n * m_eff};
   }
 
   static double normal_force(const Params& p, NormalState& s, const NormalGeometry& g) {
-    return WaltonLaw::advance(normal_coeffs(p, g.m_eff), s, g.overlap);
+    return Law::advance(normal_coeffs(p, g.m_eff), s, g.overlap);
   }
 
   static Vec3 tangential_force(const Params& p, TangentialState& s, TangentialGeometry& g,
                                double normal_force) {
-    return ScalarTangential<WaltonLaw>::force({p.k1t * g.m_t, p.k2t * g.m_t}, s, g,
+    return ScalarTangential<Law>::force({p.k1t * g.m_t, p.k2t * g.m_t}, s, g,
                                               coulomb_limit(p.mu, normal_force));
   }
 
   // Per-contact output (ParaView): the branch of Fig. 2 (legend in common.hpp).
   template <class Out> static void output(const NormalState& s, Out&& out) {
     out("branch", static_cast<int>(s.branch), true);
-    out("reversals", s.reversals, true);
+    if constexpr (Bookkeeping) out("reversals", s.reversals, true);
   }
   template <class Out> static void output_tangential(const TangentialState& s, Out&& out) {
     out("tangential_branch", static_cast<int>(s.branch), true);
@@ -143,5 +159,6 @@ struct Walton {
     return 2.0 / std::sqrt(k);
   }
 };
+using Walton = WaltonT<>;
 
 }  // namespace dem

@@ -11,6 +11,7 @@
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
+#include <algorithm>
 #include <iostream>
 #include <string>
 
@@ -125,5 +126,37 @@ struct Stopwatch {
     return std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   }
 };
+
+// Progress of a long run on stderr, at most every `interval` seconds of wall time: step,
+// simulated time, steps per second, and the time left when the end is known (end_time > 0).
+// --quiet turns it off.
+class Progress {
+ public:
+  explicit Progress(bool quiet, double interval = 10.0) : quiet_(quiet), interval_(interval) {}
+  void operator()(long step, double time, double end_time = -1.0) {
+    if (quiet_ || (step & 255) != 0) return;  // look at the clock only now and then
+    const double now = clock_.seconds();
+    if (now - last_ < interval_) return;
+    const double rate = (step - last_step_) / (now - last_);
+    std::fprintf(stderr, "step %ld  t = %.6g s  %.4g steps/s", step, time, rate);
+    if (end_time > 0 && time > 0 && step > 0) {
+      const double left = (end_time - time) / (time / step) / rate;
+      std::fprintf(stderr, "  %.0f s left", std::max(left, 0.0));
+    }
+    std::fprintf(stderr, "\n");
+    last_ = now;
+    last_step_ = step;
+  }
+
+ private:
+  bool quiet_;
+  double interval_;
+  Stopwatch clock_;
+  double last_ = 0;
+  long last_step_ = 0;
+};
+inline void add_quiet_option(po::options_description& d, bool& quiet) {
+  d.add_options()("quiet", po::bool_switch(&quiet), "no progress lines on the terminal");
+}
 
 }  // namespace dem::cli

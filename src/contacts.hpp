@@ -25,7 +25,7 @@ struct Exchange {
   Vec3 arm = Vec3::Zero();
 };
 
-template <class Record>
+template <class Record>  // the slot state: plain data with a bool `active`
 struct ContactTable {
   Candidates rows;               // row[k] .. row[k+1]: slots of grain k, partners in `other`
   std::vector<Record> rec;       // one record per slot; rec[e].active while in contact
@@ -42,7 +42,9 @@ struct ContactTable {
   void adopt(Candidates&& next, bool transpose, Lost&& lost) {
     std::vector<Record> old_rec;
     old_rec.swap(rec);
-    const Candidates old = std::move(rows);
+    struct Old { Candidates rows; std::vector<Exchange> out; };
+    const Old old_all{std::move(rows), std::move(out)};
+    const Candidates& old = old_all.rows;
     rows = std::move(next);
     const std::size_t n = grains();
     rec.assign(slots(), Record{});
@@ -61,9 +63,9 @@ struct ContactTable {
           while (e < end && rows.other[e] < j) ++e;
           if (e < end && rows.other[e] == j) {
             rec[e] = old_rec[o];
-            out[e] = Exchange{};  // recomputed by the next evaluation
+            out[e] = old_all.out[o];  // until the next evaluation
           } else {
-            lost(old_rec[o]);
+            lost(old_rec[o], static_cast<std::uint32_t>(k), j);
           }
         }
       }
@@ -91,19 +93,19 @@ struct ContactTable {
     Candidates re;
     re.row.assign(order.size() + 1, 0);
     std::vector<Record> rr;
+    std::vector<Exchange> ro;
     const bool images = !rows.image.empty();
     for (const Moved& m : moved) {
       ++re.row[m.i + 1];
       re.other.push_back(m.j);
       if (images) re.image.push_back(m.image);
       rr.push_back(rec[m.slot]);
-      rr.back().i = m.i;  // the record names its grains by index
-      rr.back().j = m.j;
+      ro.push_back(out[m.slot]);
     }
     for (std::size_t k = 0; k < order.size(); ++k) re.row[k + 1] += re.row[k];
     rows = std::move(re);
     rec = std::move(rr);
-    out.assign(rec.size(), Exchange{});
+    out = std::move(ro);
   }
 
   void build_transpose() {

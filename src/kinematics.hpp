@@ -24,9 +24,19 @@ inline Vec3 rotate_with(const Vec3& a, const Vec3& b, const Vec3& t) {
 
 // Eq. (3), one step. The spring xi_t is carried along with the contact plane: the rotation
 // term (u_n x du_n/dt) x xi is integrated exactly as the rotation of the plane from u_old to
-// u_new (length kept: a rotation is what the term is), split in two halves around the
-// increment -v_c,t dt taken in the mid-step plane (v_c at mid-step, where velocity Verlet's
-// drift puts it). The split is symmetric, hence second order. The final projection only
+// u_new (length kept: a rotation is what the term is), and the increment -v_c,t dt is taken
+// in the mid-step plane with the mid-step velocities (the ones the drift used), then carried
+// to the new plane. That is the symmetric split "half rotation, increment, half rotation"
+// (second order), written with one rotation: the two half rotations about the same axis make
+// the whole one, and carrying the increment, which lies in the mid-step plane, by the second
+// half rotation or by projecting it on the new plane differs by O(angle^2 |increment|), a
+// third-order term per step.
+//
+// With m = u_old + u_new (normal to the mid-step plane, |m|^2 = 2 (1 + u_old.u_new)), the
+// minimal rotation taking u_old to u_new maps a vector t normal to u_old to
+//   t - 2 (t.u_new) / |m|^2  m
+// (Rodrigues' formula for t normal to the first vector; rotate_with is the general one), so
+// the whole transport needs one division and no square root. The final projection only
 // removes round-off.
 struct TransportedSpring {
   Vec3 overlap;    // xi_t at the end of the step
@@ -34,13 +44,12 @@ struct TransportedSpring {
 };
 inline TransportedSpring transport_spring(const Vec3& xi_t, const Vec3& u_old, const Vec3& u_new,
                                           const Vec3& v_c_mid, double dt) {
-  const Vec3 u_mid = (u_old + u_new).normalized();
-  const Vec3 inc_mid = -dt * tangential_part(v_c_mid, u_mid);
-  const Vec3 half = rotate_with(u_old, u_mid, xi_t) + inc_mid;
-  TransportedSpring s{rotate_with(u_mid, u_new, half), rotate_with(u_mid, u_new, inc_mid)};
-  s.overlap = tangential_part(s.overlap, u_new);
-  s.increment = tangential_part(s.increment, u_new);
-  return s;
+  const Vec3 m = u_old + u_new;
+  const double two_over_m2 = 2.0 / m.squaredNorm();
+  const Vec3 rotated = xi_t - (two_over_m2 * xi_t.dot(u_new)) * m;
+  const Vec3 inc_mid = -dt * (v_c_mid - (0.5 * two_over_m2 * v_c_mid.dot(m)) * m);
+  const Vec3 inc = tangential_part(inc_mid, u_new);
+  return {tangential_part(rotated + inc, u_new), inc};
 }
 
 }  // namespace dem

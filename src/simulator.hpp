@@ -70,11 +70,31 @@ struct SceneTraits {
   static constexpr bool gravity = false;
   static constexpr bool walls = false;
   static constexpr bool energy_ledger = false; // exact discrete work per contact (see below)
+  static constexpr bool contact_bookkeeping = true;  // the models' ledgers and counters per contact
   static constexpr std::array<bool, 3> periodic{false, false, false};  // per axis, Box
   using Neighbours = AllPairs;
 };
 
 struct NoTangential {};
+struct NoWork {};
+
+// What a contact keeps from step to step in its slot of the contact table: the models' states,
+// the tangential spring, the last normal, and (energy-ledger scenes) the work booked so far.
+// Plain data: it can be copied, written to a restart file, or handed to another engine.
+template <class Model>
+struct TangentialSpring {
+  typename Model::TangentialState state{};
+  Vec3 overlap = Vec3::Zero();  // xi_t
+};
+template <class Model, bool Tangential, bool Work>
+struct Slot {
+  typename Model::NormalState normal{};
+  [[no_unique_address]] std::conditional_t<Tangential, TangentialSpring<Model>, NoTangential> tangential{};
+  Vec3 u = Vec3::UnitX();  // u_n at the last evaluation, Eq. (1)
+  double m_eff = 0, m_t = 0;  // Eqs. (19)-(20), fixed when the contact opens
+  [[no_unique_address]] std::conditional_t<Work, double, NoWork> work{};
+  bool active = false;     // the slot holds a contact
+};
 
 template <class Model>
 struct TangentialContact {
@@ -83,9 +103,9 @@ struct TangentialContact {
   Vec3 force = Vec3::Zero();    // phi_t (after the Coulomb limit)
 };
 
-// One contact, alive while the grains overlap. i is a grain; j a grain (id[i] < id[j]) or a
-// wall index, both storage indices at the time the record was last handed out.
-// Plain data: it can be copied, written to a restart file, or handed to another engine.
+// One contact as observers see it (output, cases, tests): the slot's state with the geometry
+// and forces of the last evaluation. i is a grain; j a grain (id[i] < id[j]) or a wall index,
+// both storage indices at the time the record was made.
 template <class Model, bool Tangential>
 struct Contact {
   std::uint32_t i = 0, j = 0;
@@ -99,14 +119,21 @@ struct Contact {
   double m_eff = 0;
   double work = 0;             // energy ledger: work done on the contact by the grains
   std::uint8_t image = no_image;  // periodic image of j seen from i
-  bool active = false;         // the slot holds a contact
-  bool jumped = false;         // u_n turned by more than 45 degrees in one step (see check_contact)
   std::uint64_t key() const { return (std::uint64_t(i) << 32) | j; }
 };
 
-template <class Model, class Scene, class Integrator = VelocityVerlet>
+// The variant of a model a scene asks for: with or without its bookkeeping.
+template <class M, bool Books>
+struct model_variant { using type = M; };
+template <class M, bool Books>
+  requires requires { typename M::template variant<Books>; }
+struct model_variant<M, Books> { using type = typename M::template variant<Books>; };
+
+template <class ModelArg, class Scene, class Integrator = VelocityVerlet>
 class Simulator {
  public:
+  // Scene::contact_bookkeeping (default on): the models' per-contact ledgers and counters.
+  using Model = typename model_variant<ModelArg, Scene::contact_bookkeeping>::type;
   using model_type = Model;
   using scene_type = Scene;
   using Params = typename Model::Params;
@@ -118,6 +145,7 @@ class Simulator {
   static constexpr std::array<bool, 3> periodic = Scene::periodic;
   static constexpr bool any_periodic = periodic[0] || periodic[1] || periodic[2];
   using Record = Contact<Model, tangential>;
+  using SlotState = Slot<Model, tangential, ledger>;
 
   Particles particles;
   std::vector<Wall> walls;
@@ -147,8 +175,8 @@ class Simulator {
 
   // The contacts as records (i, j filled in), in slot order: grain by grain, partners
   // ascending. Built on demand (output, observers); the loops never need them.
-  const std::vector<Record>& pair_contacts() const { return view(pairs_, pair_view_, pair_view_ok_); }
-  const std::vector<Record>& wall_contacts() const { return view(walls_, wall_view_, wall_view_ok_); }
+  const std::vector<Record>& pair_contacts() const { return view<false>(pair_view_, pair_view_ok_); }
+  const std::vector<Record>& wall_contacts() const { return view<true>(wall_view_, wall_view_ok_); }
   std::size_t pair_contact_count() const { return count_active(pairs_); }
   std::size_t wall_contact_count() const { return count_active(walls_); }
   // Contacts that ended during the last step, as they were when they ended: the overlap went
@@ -175,7 +203,7 @@ class Simulator {
   }
   // Memory the contact table holds, per slot (record + exchange + indices).
   static constexpr std::size_t bytes_per_slot() {
-    return sizeof(Record) + sizeof(Exchange) + sizeof(std::uint32_t) * 2 + (any_periodic ? 1 : 0);
+    return sizeof(SlotState) + sizeof(Exchange) + sizeof(std::uint32_t) * 2 + (any_periodic ? 1 : 0);
   }
 
   // False once a position or velocity is no longer finite. Cases check it now and then and
@@ -203,9 +231,10 @@ class Simulator {
   //   KE(t) - KE(0) = gravity_work() - contact_work()
   double contact_work() const {
     double w = closed_work_;
-    for (const auto* t : {&pairs_, &walls_})
-      for (std::size_t e = 0; e < t->slots(); ++e)
-        if (t->rec[e].active) w += t->rec[e].work;
+    if constexpr (ledger)
+      for (const auto* t : {&pairs_, &walls_})
+        for (std::size_t e = 0; e < t->slots(); ++e)
+          if (t->rec[e].active) w += t->rec[e].work;
     return w;
   }
   double gravity_work() const { return gravity_work_; }
@@ -266,8 +295,9 @@ class Simulator {
   // Below these sizes a loop runs on one thread: forking costs more than it saves.
   static constexpr long parallel_grains = 4096, parallel_slots = 2048;
 
-  using Table = ContactTable<Record>;
+  using Table = ContactTable<SlotState>;
   Table pairs_, walls_;
+  std::vector<Vec3> own_force_, own_arm_;  // per grain: the sums over its own row
   std::vector<Record> closed_pairs_, closed_walls_;
   std::vector<std::vector<Record>> closed_parts_;
   typename CellGrid::Grid grid_;
@@ -330,10 +360,8 @@ class Simulator {
     else Neighbours::build(q, next);
     // A contact whose pair is no longer a candidate (cannot happen under Verlet's criterion,
     // but a scene may move grains by hand): close it where it is.
-    pairs_.adopt(std::move(next), true, [&](const Record& c) {
-      Record r = c;
-      close<false>(r, closed_pairs_);
-      closed_work_ += r.work;
+    pairs_.adopt(std::move(next), true, [&](SlotState s, std::uint32_t i, std::uint32_t j) {
+      closed_work_ += close<false>(s, i, j, closed_pairs_);
     });
     if constexpr (Scene::walls) {
       Candidates w;
@@ -341,10 +369,8 @@ class Simulator {
         for (std::uint32_t s = 0; s < walls.size(); ++s)
           if ((p.x[k] - walls[s].point).dot(walls[s].normal) < p.R[k] + skin) add(s, no_image);
       });
-      walls_.adopt(std::move(w), false, [&](const Record& c) {
-        Record r = c;
-        close<true>(r, closed_walls_);
-        closed_work_ += r.work;
+      walls_.adopt(std::move(w), false, [&](SlotState s, std::uint32_t i, std::uint32_t j) {
+        closed_work_ += close<true>(s, i, j, closed_walls_);
       });
     }
     p.x_build = p.x;
@@ -366,55 +392,101 @@ class Simulator {
     if constexpr (rotation) return particles.R[k] * particles.R[k] * particles.inv_I[k]; else return 0.0;
   }
 
-  // One side of a contact, as Eq. (2) sees it: velocity, spin, radius, and the rate
-  // estimates of velocity-dependent models. A wall is a side at rest with zero radius.
-  struct Side {
-    Vec3 v, w, vr, wr;
-    double R;
-  };
-  Side side(std::size_t k) const { return {particles.v[k], spin(k), vr(k), wr(k), particles.R[k]}; }
-  static Side wall_side() { return {Vec3::Zero(), Vec3::Zero(), Vec3::Zero(), Vec3::Zero(), 0.0}; }
-
-  // The heart of the contact loop, shared by grain-grain and grain-wall contacts: given u_n,
-  // xi_n and the two sides entering Eq. (2), evaluate the model and store f in the record.
-  void evaluate(const Params& prm, Record& c, const Vec3& u, double xi_n, double m_eff, double m_t,
-                const Side& a, const Side& b) const {
-    NormalGeometry ng{xi_n, 0.0, m_eff};
-    if constexpr (needs_rate) ng.rate = -(b.vr - a.vr).dot(u);  // Eq. (5)
+  // The heart of the contact loop, shared by grain-grain and grain-wall contacts: given u_n
+  // and xi_n, evaluate the model on the slot's state and return f, the force on grain j
+  // (Eq. 7). Grain 1 of the paper is i, grain 2 is j; for a wall, grain 1 is the wall (at
+  // rest, no radius) and grain 2 is i.
+  template <bool Wall>
+  [[gnu::always_inline]] Vec3 evaluate(const Params& prm, SlotState& c, const Vec3& u, double xi_n,
+                                       std::size_t i, std::size_t j) const {
+    const Particles& p = particles;
+    const std::size_t b = Wall ? i : j;  // grain 2
+    NormalGeometry ng{xi_n, 0.0, c.m_eff};
+    if constexpr (needs_rate) {
+      Vec3 dv = vr(b);
+      if constexpr (!Wall) dv -= vr(i);
+      ng.rate = -dv.dot(u);  // Eq. (5)
+    }
     const double phi = Model::normal_force(prm, c.normal, ng);
     Vec3 f = phi * u;
     if constexpr (tangential) {
-      const Vec3 u_mid = (c.u + u).normalized();
-      const Vec3 vc = contact_velocity(u_mid, a.v, b.v, a.w, b.w, a.R, b.R);
+      // Eq. (2) at mid-step, with the velocities the drift used. The mid-step normal is left
+      // unnormalised: its length is 1 - O(angle^2), a third-order term here.
+      const Vec3 u_mid = 0.5 * (c.u + u);
+      Vec3 vc = p.v[b], arm = Vec3::Zero();
+      if constexpr (rotation) arm = p.R[b] * p.w[b];
+      if constexpr (!Wall) {
+        vc -= p.v[i];
+        if constexpr (rotation) arm += p.R[i] * p.w[i];
+      }
+      if constexpr (rotation) vc += u_mid.cross(arm);
       const TransportedSpring s = transport_spring(c.tangential.overlap, c.u, u, vc, spring_dt_);
-      TangentialGeometry tg{s.overlap, s.increment, Vec3::Zero(), m_t};
-      if constexpr (needs_rate)
-        tg.rate = -tangential_part(contact_velocity(u, a.vr, b.vr, a.wr, b.wr, a.R, b.R), u);  // Eq. (6)
-      const Vec3 ft = Model::tangential_force(prm, c.tangential.state, tg, phi);
+      TangentialGeometry tg{s.overlap, s.increment, Vec3::Zero(), c.m_t};
+      if constexpr (needs_rate) {  // Eq. (6), with the predicted velocities
+        Vec3 vcr = vr(b), armr = Vec3::Zero();
+        if constexpr (rotation) armr = p.R[b] * wr(b);
+        if constexpr (!Wall) {
+          vcr -= vr(i);
+          if constexpr (rotation) armr += p.R[i] * wr(i);
+        }
+        if constexpr (rotation) vcr += u.cross(armr);
+        tg.rate = -tangential_part(vcr, u);
+      }
+      f += Model::tangential_force(prm, c.tangential.state, tg, phi);
       c.tangential.overlap = tg.overlap;
-      c.tangential.force = ft;
-      f += ft;
     }
-    c.jumped = c.u.dot(u) < std::sqrt(0.5);
     c.u = u;
-    c.force = f;
-    c.overlap = xi_n;
-    c.normal_force = phi;
-    c.m_eff = m_eff;
+    return f;
   }
 
   // A contact whose overlap is gone: bring the normal law to zero overlap (so its path and
-  // ledger end at the origin), drop what the tangential spring still held, keep the record.
+  // ledger end at the origin), drop what the tangential spring still held, and hand the
+  // record to `closed`. Returns the work it had booked (energy ledger).
   template <bool Wall>
-  void close(Record& c, std::vector<Record>& closed) const {
-    const double rate = Wall ? -vr(c.i).dot(c.u) : -(vr(c.j) - vr(c.i)).dot(c.u);  // dxi_n/dt
-    Model::normal_force(Wall ? wall_params : params, c.normal, NormalGeometry{0.0, rate, c.m_eff});
-    c.normal.ledger.stored = 0.0;
-    if constexpr (tangential) c.tangential.state.ledger.stored = 0.0;
-    c.overlap = 0.0;
-    c.normal_force = 0.0;
-    c.force.setZero();
-    closed.push_back(c);
+  double close(SlotState& c, std::uint32_t i, std::uint32_t j, std::vector<Record>& closed) const {
+    const double rate = Wall ? -vr(i).dot(c.u) : -(vr(j) - vr(i)).dot(c.u);  // dxi_n/dt
+    const double m_eff = c.m_eff;
+    Model::normal_force(Wall ? wall_params : params, c.normal, NormalGeometry{0.0, rate, m_eff});
+    if constexpr (keeps_books<Model>()) {
+      c.normal.ledger.stored = 0.0;
+      if constexpr (tangential) c.tangential.state.ledger.stored = 0.0;
+    }
+    Record r = record_of(c, i, j);
+    r.m_eff = m_eff;
+    closed.push_back(r);
+    return r.work;
+  }
+
+  // The record of a slot: its state, plus what the last evaluation gave (force f on j).
+  Record record_of(const SlotState& c, std::uint32_t i, std::uint32_t j) const {
+    Record r;
+    r.i = i;
+    r.j = j;
+    r.normal = c.normal;
+    if constexpr (tangential) {
+      r.tangential.state = c.tangential.state;
+      r.tangential.overlap = c.tangential.overlap;
+    }
+    r.u = c.u;
+    if constexpr (ledger) r.work = c.work;
+    return r;
+  }
+  template <bool Wall>
+  Record record_of(const Table& T, std::uint32_t i, std::uint32_t e) const {
+    const Particles& p = particles;
+    const std::uint32_t j = T.rows.other[e];
+    Record r = record_of(T.rec[e], i, j);
+    r.force = T.out[e].f;
+    r.normal_force = r.force.dot(r.u);  // the tangential force is normal to u_n
+    if constexpr (tangential) r.tangential.force = r.force - r.normal_force * r.u;
+    if constexpr (Wall) {  // the same formulas as the slot loop, on the same positions
+      r.overlap = p.R[i] - (p.x[i] - walls[j].point).dot(walls[j].normal);
+    } else {
+      if constexpr (any_periodic) r.image = T.image(e);
+      r.overlap = p.R[i] + p.R[j] - (partner_position(r) - p.x[i]).norm();
+    }
+    r.m_eff = T.rec[e].m_eff;
+    return r;
   }
 
   // The slot loop, for grain pairs or grain-wall pairs: overlap, evaluate in place, exchange.
@@ -422,12 +494,16 @@ class Simulator {
   void evaluate_slots(Table& T, std::vector<Record>& closed) {
     const Particles& p = particles;
     const long n = static_cast<long>(T.grains());
-    const Vec3 L = box.length();
-    std::uint32_t bad = std::numeric_limits<std::uint32_t>::max();
-    auto row = [&](long i, std::vector<Record>& mine, std::uint32_t& worst) {
+    std::array<Vec3, 27> shift;  // the periodic images, looked up per slot
+    for (std::uint8_t k = 0; k < 27; ++k) shift[k] = image_shift(k, box.length());
+    // The first slot (lowest index) where grains go through each other, times 2, plus 1 when
+    // it is because the normal turned: a deterministic choice for the error message.
+    std::uint64_t bad = std::numeric_limits<std::uint64_t>::max();
+    auto row = [&](long i, std::vector<Record>& mine, std::uint64_t& worst) {
+      Vec3 own_f = Vec3::Zero(), own_arm = Vec3::Zero();
       for (std::uint32_t e = T.rows.row[i]; e < T.rows.row[i + 1]; ++e) {
         const std::uint32_t j = T.rows.other[e];
-        Record& c = T.rec[e];
+        SlotState& c = T.rec[e];
         double xi_n, r_min;
         Vec3 u;
         if constexpr (Wall) {
@@ -437,7 +513,7 @@ class Simulator {
           r_min = p.R[i];
         } else {
           Vec3 d = p.x[j] - p.x[i];
-          if constexpr (any_periodic) d += image_shift(T.rows.image[e], L);
+          if constexpr (any_periodic) d += shift[T.rows.image[e]];
           const double reach = p.R[i] + p.R[j], r2 = d.squaredNorm();
           xi_n = 0.0;
           if (r2 < reach * reach) {
@@ -449,33 +525,41 @@ class Simulator {
         }
         if (xi_n > 0.0) {
           if (!c.active) {
-            c = Record{};
+            c = SlotState{};
             c.active = true;
             c.u = u;
+            if constexpr (!Wall) {
+              c.m_eff = 1.0 / (p.inv_m[i] + p.inv_m[j]);
+              c.m_t = 1.0 / (p.inv_m[i] + p.inv_m[j] + r2_over_I(i) + r2_over_I(j));
+            } else {  // a wall is grain 1 of the paper, at rest and of infinite mass
+              c.m_eff = p.m[i];
+              c.m_t = 1.0 / (p.inv_m[i] + r2_over_I(i));
+            }
           }
-          c.i = static_cast<std::uint32_t>(i);
-          c.j = j;
-          if constexpr (!Wall) {
-            if constexpr (any_periodic) c.image = T.rows.image[e];
-            const double m_eff = 1.0 / (p.inv_m[i] + p.inv_m[j]);
-            const double m_t = 1.0 / (1.0 / m_eff + r2_over_I(i) + r2_over_I(j));
-            evaluate(params, c, u, xi_n, m_eff, m_t, side(i), side(j));
-          } else {
-            // A wall is grain 1 of the paper, at rest and of infinite mass: m_eff is the
-            // grain's mass.
-            const double m_t = 1.0 / (p.inv_m[i] + r2_over_I(i));
-            evaluate(wall_params, c, u, xi_n, p.m[i], m_t, wall_side(), side(i));
+          const bool jumped = c.u.dot(u) < std::sqrt(0.5);
+          const Vec3 f = evaluate<Wall>(Wall ? wall_params : params, c, u, xi_n, i, j);
+          T.out[e].f = f;
+          if constexpr (rotation && tangential) T.out[e].arm = -u.cross(f);
+          if constexpr (!Wall) {  // the row's own grain gathers here (see gather)
+            own_f -= f;
+            if constexpr (rotation && tangential) own_arm += T.out[e].arm;
           }
-          T.out[e].f = c.force;
-          if constexpr (rotation && tangential) T.out[e].arm = -c.u.cross(c.force);
-          if (c.overlap > 0.5 * r_min || c.jumped) worst = std::min(worst, e);
+          if (xi_n > 0.5 * r_min || jumped) worst = std::min(worst, 2 * std::uint64_t(e) + jumped);
         } else if (c.active) {
-          close<Wall>(c, mine);
+          close<Wall>(c, static_cast<std::uint32_t>(i), j, mine);
           c.active = false;
           T.out[e] = Exchange{};
         }
       }
+      if constexpr (!Wall) {
+        own_force_[i] = own_f;
+        if constexpr (rotation && tangential) own_arm_[i] = own_arm;
+      }
     };
+    if constexpr (!Wall) {
+      own_force_.resize(n);
+      if constexpr (rotation && tangential) own_arm_.resize(n);
+    }
 #ifdef _OPENMP
     const int nt = static_cast<long>(T.slots()) > parallel_slots ? omp_get_max_threads() : 1;
 #else
@@ -498,7 +582,11 @@ class Simulator {
         closed_work_ += c.work;
         closed.push_back(std::move(c));
       }
-    if (bad != std::numeric_limits<std::uint32_t>::max()) check_contact(T.rec[bad], Wall);
+    if (bad != std::numeric_limits<std::uint64_t>::max()) {
+      const std::uint32_t e = static_cast<std::uint32_t>(bad / 2);
+      const auto row_of = std::upper_bound(T.rows.row.begin(), T.rows.row.end(), e) - T.rows.row.begin() - 1;
+      check_contact(record_of<Wall>(T, static_cast<std::uint32_t>(row_of), e), Wall, bad % 2 == 1);
+    }
   }
 
   // An overlap beyond half the smaller radius, or a contact normal that turns by more than 45
@@ -506,17 +594,18 @@ class Simulator {
   // the stiffness, or a step too long for the motion): Eqs. (1)-(2) then no longer describe two
   // touching spheres, and every result after that would be meaningless. (Soft-sphere overlaps
   // are meant to be a small fraction of the radius; the column's are 1e-4 of it.)
-  void check_contact(const Record& c, bool wall) const {
+  void check_contact(const Record& c, bool wall, bool jumped) const {
     const auto& id = particles.id;
     throw std::runtime_error("at t = " + fmt(time) + " s grain " + std::to_string(id[c.i]) + " and " +
                              (wall ? "wall " + std::to_string(c.j) : "grain " + std::to_string(id[c.j])) +
-                             (c.jumped ? ": the contact normal turned by more than 45 degrees in one step"
+                             (jumped ? ": the contact normal turned by more than 45 degrees in one step"
                                        : " overlap by " + fmt(c.overlap) + " m, more than half a radius") +
                              "; the grains go through each other (contact too soft for this impact: shorter --t-c or lower speed)");
   }
 
   // Newton's third law and the torques of Eq. (17): each grain gathers, in a fixed order,
-  // -f of its own row's slots, +f of its column's, +f of its walls'.
+  // gravity, -f of its own row's slots (summed by the slot loop, in row order), +f of its
+  // column's, +f of its walls'.
   void gather() {
     Particles& p = particles;
     const long n = static_cast<long>(p.size());
@@ -524,11 +613,9 @@ class Simulator {
     const Table& W = walls_;
     for_each_index(n, parallel_grains, [&](long k) {
       Vec3 F = Scene::gravity ? Vec3(p.m[k] * gravity) : Vec3::Zero();
+      F += own_force_[k];
       Vec3 arm = Vec3::Zero();
-      for (std::uint32_t e = P.rows.row[k]; e < P.rows.row[k + 1]; ++e) {
-        F -= P.out[e].f;
-        if constexpr (rotation && tangential) arm += P.out[e].arm;
-      }
+      if constexpr (rotation && tangential) arm = own_arm_[k];
       for (std::uint32_t s = P.col[k]; s < P.col[k + 1]; ++s) {
         const Exchange& x = P.out[P.col_slot[s]];
         F += x.f;
@@ -552,21 +639,22 @@ class Simulator {
     auto mean_w = [&](std::size_t k) -> Vec3 {
       if constexpr (rotation) return 0.5 * (p.w[k] + p.w_old[k]); else return Vec3::Zero();
     };
-    for (std::size_t e = 0; e < pairs_.slots(); ++e) {
-      Record& c = pairs_.rec[e];
-      if (!c.active) continue;
-      const Vec3 vc = contact_velocity(c.u, mean_v(c.i), mean_v(c.j), mean_w(c.i), mean_w(c.j),
-                                       p.R[c.i], p.R[c.j]);
-      c.work -= h * c.force.dot(vc);
-    }
-    if constexpr (Scene::walls)
-      for (std::size_t e = 0; e < walls_.slots(); ++e) {
-        Record& c = walls_.rec[e];
+    for (std::size_t i = 0; i < pairs_.grains(); ++i)
+      for (std::uint32_t e = pairs_.rows.row[i]; e < pairs_.rows.row[i + 1]; ++e) {
+        SlotState& c = pairs_.rec[e];
         if (!c.active) continue;
-        const Vec3 vc = contact_velocity(c.u, Vec3::Zero(), mean_v(c.i), Vec3::Zero(),
-                                         mean_w(c.i), 0.0, p.R[c.i]);
-        c.work -= h * c.force.dot(vc);
+        const std::uint32_t j = pairs_.rows.other[e];
+        const Vec3 vc = contact_velocity(c.u, mean_v(i), mean_v(j), mean_w(i), mean_w(j), p.R[i], p.R[j]);
+        c.work -= h * pairs_.out[e].f.dot(vc);
       }
+    if constexpr (Scene::walls)
+      for (std::size_t i = 0; i < walls_.grains(); ++i)
+        for (std::uint32_t e = walls_.rows.row[i]; e < walls_.rows.row[i + 1]; ++e) {
+          SlotState& c = walls_.rec[e];
+          if (!c.active) continue;
+          const Vec3 vc = contact_velocity(c.u, Vec3::Zero(), mean_v(i), Vec3::Zero(), mean_w(i), 0.0, p.R[i]);
+          c.work -= h * walls_.out[e].f.dot(vc);
+        }
     if constexpr (Scene::gravity)
       for (std::size_t k = 0; k < p.size(); ++k)
         gravity_work_ += h * p.m[k] * gravity.dot(mean_v(k));
@@ -574,14 +662,17 @@ class Simulator {
 
   static std::size_t count_active(const Table& T) {
     std::size_t n = 0;
-    for (const Record& c : T.rec) n += c.active;
+    for (const SlotState& c : T.rec) n += c.active;
     return n;
   }
-  static const std::vector<Record>& view(const Table& T, std::vector<Record>& v, bool& ok) {
+  template <bool Wall>
+  const std::vector<Record>& view(std::vector<Record>& v, bool& ok) const {
     if (!ok) {
+      const Table& T = Wall ? walls_ : pairs_;
       v.clear();
-      for (const Record& c : T.rec)
-        if (c.active) v.push_back(c);
+      for (std::uint32_t i = 0; i < T.grains(); ++i)
+        for (std::uint32_t e = T.rows.row[i]; e < T.rows.row[i + 1]; ++e)
+          if (T.rec[e].active) v.push_back(record_of<Wall>(T, i, e));
       ok = true;
     }
     return v;

@@ -94,17 +94,21 @@ Mesh contact_mesh(const Sim& sim) {
     f.add("normal", c.u);
     f.add("normal_force", c.normal_force);
     f.add("normal_overlap", c.overlap);
-    Ledger L = c.normal.ledger;
     if constexpr (Sim::tangential) {
       f.add("tangential_force", c.tangential.force);
       f.add("tangential_overlap", c.tangential.overlap.norm());
-      const Ledger& T = c.tangential.state.ledger;
-      L.work_in += T.work_in; L.work_returned += T.work_returned; L.stored += T.stored;
     }
-    f.add("stored_energy", L.stored);
-    f.add("dissipated_energy", L.dissipated());
-    f.add("work_in", L.work_in);
-    f.add("work_returned", L.work_returned);
+    if constexpr (keeps_books<Model>()) {  // scenes that keep the models' ledgers
+      Ledger L = c.normal.ledger;
+      if constexpr (Sim::tangential) {
+        const Ledger& T = c.tangential.state.ledger;
+        L.work_in += T.work_in; L.work_returned += T.work_returned; L.stored += T.stored;
+      }
+      f.add("stored_energy", L.stored);
+      f.add("dissipated_energy", L.dissipated());
+      f.add("work_in", L.work_in);
+      f.add("work_returned", L.work_returned);
+    }
     Model::output(c.normal, [&](const char* name, double v, bool integer) { f.add(name, v, integer); });
     if constexpr (Sim::tangential)
       Model::output_tangential(c.tangential.state, [&](const char* name, double v, bool integer) { f.add(name, v, integer); });
