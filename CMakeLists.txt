@@ -42,7 +42,8 @@ target_link_libraries(dem_engine INTERFACE Eigen3::Eigen Boost::program_options
 set(DEM_MODELS
   viscoelastic:Viscoelastic
   walton:Walton
-  pournin:Pournin)
+  pournin:Pournin
+  pournin_gross:PourninGross)
 set(DEM_CASES
   collision
   column

@@ -1,24 +1,46 @@
-// The paper's energy-controlled force, Sec. V, Eqs. (25)-(30), calibrated by Eq. (28).
+// The paper's energy-controlled force, Sec. V, Eqs. (25)-(30), calibrated by Eq. (28), in two
+// readings of "the energy brought" (the reference energy of Eq. 27).
 //
 // Loading and every reloading along slope k(1) (Fig. 2, right). When an unloading starts at
-// (xi, phi) with stored energy E (Eq. 25, E' = phi xi', E = 0 when the contact opens), the
-// path down is a line (2a) to the knee xi_x, then the final elastic line (2b) phi = k(2b) xi,
-// k(2b) = alpha k(1) (Eq. 29). The knee (Eq. 27) and the slope (Eq. 26) make the unloading
-// give back exactly e^2 E:
+// (xi, phi), the path down is a line (2a) to the knee xi_x, then the final elastic line (2b)
+// phi = k(2b) xi, k(2b) = alpha k(1) (Eq. 29). Down to the origin it gives back the area
+//   A(xi_x) = (phi xi + xi_x (k2b xi - phi)) / 2,
+// linear in the knee: phi xi / 2 (chord to the origin, knee at 0) .. k2b xi^2 / 2 (knee at xi,
+// a drop to 2b). The knee that gives back a target T (Eqs. 26-27 with T = e^2 E) is
+//   xi_x = (phi xi - 2 T) / (phi - k2b xi),   k2a = (phi - k2b xi_x) / (xi - xi_x).
 //
-//   xi_x = (phi xi - 2 e^2 E) / (phi - k2b xi),   k2a = (phi - k2b xi_x) / (xi - xi_x).
+// The reference of T, chosen at the start of each unloading (the Reference policy):
+//  - printed (Pournin, "pournin"): T = e^2 E, E the net energy of Eq. (25) since the contact
+//    opened. A contact then dissipates (1 - e^2) E(start of its last unloading), not 1 - e^2 of
+//    the gross work W of its loading phases that Sec. VI promises (README, item 8).
+//  - gross (PourninGross, "pournin_gross"): T = e^2 W - R, W the work of all loading and
+//    reloading phases, R what the contact already gave back. An unloading that reaches the
+//    origin then ends with R = e^2 W: E_d/W = 1 - e^2 at the end of every contact whose last
+//    unloading was admissible, whatever happened before (earlier clamps included: R carries
+//    them). It is the only target that does so for every history, since an unloading cannot
+//    know whether it is the last. A single loading/unloading has R = 0, W = E: both readings
+//    are the same law there (and whenever R = 0, and for e = 1).
+//    Admissibility (docs/pournin_gross.md): G = T - phi xi / 2 is <= 0 at all times (it
+//    decreases on loading, since phi <= k1 xi; rises along 2a to exactly 0 at the knee of an
+//    admissible plan; is constant on 2b and on the chord), so the gross knee is never below 0.
+//    It lies beyond xi when T < k2b xi^2 / 2, typically a short reload from 2b (a reload by
+//    d from (x_P, k2b x_P) right after an admissible unloading needs d > 2 (1 - e^2) alpha x_P /
+//    (e^2 - alpha)); then the contact drops to 2b and gives back k2b xi^2 / 2 > T, the least
+//    any path above 2b can. R keeps the excess, so a later larger unloading aims lower.
 //
 // Bound on alpha (README, "The bound on alpha"): for a single loading E = k1 xi^2/2 and
 // xi_x = xi (1 - e^2)/(1 - alpha), inside [0, xi] only if alpha <= e^2. Above it, Eqs.
 // (26)-(27) give back more than was brought. The paper prints 0 < alpha <= 1 - e^2 (Eq. 30);
-// we enforce 0 < alpha <= e^2.
+// we enforce 0 < alpha <= e^2 (both readings: single contacts are the same).
 //
-// After reloadings Eq. (27) can leave [0, xi]; what we do then (README):
-//   xi_x < 0  (e^2 E > phi xi / 2, more to give back than the chord to the origin holds):
-//             unload along the chord to the origin, which gives back phi xi / 2 < e^2 E;
-//   xi_x > xi (e^2 E < k2b xi^2 / 2): drop at once to 2b and follow it, which gives back
+// When the knee leaves [0, xi] (both readings):
+//   xi_x < 0  (T > phi xi / 2, more to give back than the chord to the origin holds):
+//             unload along the chord to the origin, which gives back phi xi / 2 < T;
+//   xi_x > xi (T < k2b xi^2 / 2): drop at once to 2b and follow it, which gives back
 //             k2b xi^2 / 2 <= E (the path never goes below 2b, so E >= k2b xi^2 / 2).
-// Both never return more than was brought; they are counted in State::clamped_chord, _drop.
+// Neither returns more than was brought: E - k2b xi^2/2 is non-decreasing on loading, constant
+// on 2b, and falls along 2a to E(start) - A >= 0, since A <= E for both targets (e^2 E <= E;
+// e^2 W - R <= W - R = E). They are counted in State::clamped_chord, _drop.
 #pragma once
 
 #include <algorithm>
@@ -31,18 +53,30 @@
 
 namespace dem {
 
-struct PourninLaw {
+// The reference energy of Eq. (27): what an unloading starting in state s aims to give back.
+struct PrintedReference {
+  static constexpr const char* model_name = "pournin";
+  template <class State> static double target(const State& s, double e2) { return e2 * s.E; }
+};
+struct GrossReference {
+  static constexpr const char* model_name = "pournin_gross";
+  template <class State> static double target(const State& s, double e2) { return e2 * s.W - s.R; }
+};
+
+template <class Reference>
+struct PourninPath {
   struct Coeffs {
     double k1, k2b, e2;  // loading slope, final elastic slope (N/m), restitution squared
   };
   struct State {
     double xi = 0, phi = 0;  // last point of the path
     double E = 0;            // Eq. (25)
+    double W = 0, R = 0;     // gross work of the loading phases, work given back (E = W - R)
     double xr = 0, fr = 0;   // start of the current branch
     double xx = 0, k2a = 0;  // knee and 2a slope of the current unloading
     bool unloading = false;
     int reversals = 0;
-    int clamped_chord = 0, clamped_drop = 0;  // unloadings where Eq. (27) left [0, xi]
+    int clamped_chord = 0, clamped_drop = 0;  // unloadings whose knee left [0, xi]
     Branch branch = Branch::loading;
     Ledger ledger;
   };
@@ -52,13 +86,13 @@ struct PourninLaw {
     int chord, drop;
   };
 
-  // Eqs. (26)-(27) from the point (xi, phi) with energy E. A knee within round-off of xi
-  // (alpha = e^2 puts it there exactly) is taken as a drop to 2b, one within round-off of 0 as
-  // the chord, so the 2a slope stays finite.
-  static Unloading plan(const Coeffs& c, double xi, double phi, double E) {
+  // Eqs. (26)-(27) from the point (xi, phi), aiming to give back T. A knee within round-off of
+  // xi (alpha = e^2 puts it there exactly) is taken as a drop to 2b, one within round-off of 0
+  // as the chord, so the 2a slope stays finite.
+  static Unloading plan(const Coeffs& c, double xi, double phi, double T) {
     if (xi <= 0.0) return {0.0, c.k2b, 0.0, 0, 0};
     const double den = phi - c.k2b * xi;  // >= 0: the path never goes below 2b
-    const double num = phi * xi - 2.0 * c.e2 * E;
+    const double num = phi * xi - 2.0 * T;
     const double xx = den > 0.0 ? num / den : xi;
     const double eps = 1e-12 * xi;
     if (xx >= xi - eps) return {c.k2b * xi, c.k2b, xi, 0, xx > xi + eps ? 1 : 0};  // drop to 2b
@@ -78,7 +112,7 @@ struct PourninLaw {
   }
 
   static void begin_unloading(const Coeffs& c, State& s) {
-    const Unloading u = plan(c, s.xi, s.phi, s.E);
+    const Unloading u = plan(c, s.xi, s.phi, Reference::target(s, c.e2));
     s.unloading = true;
     s.xr = s.xi;
     s.fr = u.fr;
@@ -109,6 +143,7 @@ struct PourninLaw {
     const double dw = integrate_linear_pieces([&](double q) { return force_at(c, s, q); }, s.xi,
                                               x, std::array<double, 1>{s.unloading ? s.xx : -1.0});
     s.E += dw;
+    if (up) s.W += dw; else s.R -= dw;
     s.ledger.add(dw, up);
     s.xi = x;
     s.phi = force_at(c, s, x);
@@ -121,7 +156,8 @@ struct PourninLaw {
   static void restart_at(const Coeffs& c, State& s, double x) {
     s.xi = x;
     s.phi = c.k1 * x;
-    s.E = 0.5 * c.k1 * x * x;
+    s.E = s.W = 0.5 * c.k1 * x * x;
+    s.R = 0.0;
     s.xr = s.fr = s.xx = s.k2a = 0.0;
     s.unloading = false;
     s.branch = x > 0 ? Branch::loading : Branch::none;
@@ -129,8 +165,16 @@ struct PourninLaw {
   }
 };
 
-struct Pournin {
-  static constexpr const char* name = "pournin";
+// The law as the paper prints it (Eq. 27 with e^2 E).
+using PourninLaw = PourninPath<PrintedReference>;
+using PourninGrossLaw = PourninPath<GrossReference>;
+
+// The model in either reading; Pournin and PourninGross below. Same calibration, bound, time
+// step and output; only the knee of each unloading differs.
+template <class Reference>
+struct PourninModel {
+  using Law = PourninPath<Reference>;
+  static constexpr const char* name = Reference::model_name;
   static constexpr bool needs_rate = false;
   static constexpr bool hysteretic = true;
 
@@ -158,28 +202,31 @@ struct Pournin {
     }
   };
 
-  using NormalState = PourninLaw::State;
-  using TangentialState = PourninLaw::State;
+  using NormalState = typename Law::State;
+  using TangentialState = typename Law::State;
 
-  static PourninLaw::Coeffs normal_coeffs(const Params& p, double m_eff) {
+  static typename Law::Coeffs normal_coeffs(const Params& p, double m_eff) {
     return {p.k1n * m_eff, p.alpha * p.k1n * m_eff, p.e2n};
   }
 
   static double normal_force(const Params& p, NormalState& s, const NormalGeometry& g) {
-    return PourninLaw::advance(normal_coeffs(p, g.m_eff), s, g.overlap);
+    return Law::advance(normal_coeffs(p, g.m_eff), s, g.overlap);
   }
 
   static Vec3 tangential_force(const Params& p, TangentialState& s, TangentialGeometry& g,
                                double normal_force) {
-    return ScalarTangential<PourninLaw>::force({p.k1t * g.m_t, p.alpha_t * p.k1t * g.m_t, p.e2t},
+    return ScalarTangential<Law>::force({p.k1t * g.m_t, p.alpha_t * p.k1t * g.m_t, p.e2t},
                                                s, g, coulomb_limit(p.mu, normal_force));
   }
 
-  // Per-contact output (ParaView): branch, the paper's E (Eq. 25) and the knee of Eq. (27).
+  // Per-contact output (ParaView): branch, the paper's E (Eq. 25), the gross work W of the
+  // loading phases and the work R given back (E = W - R), the knee of Eq. (27).
   template <class Out> static void output(const NormalState& s, Out&& out) {
     out("branch", static_cast<int>(s.branch), true);
     out("reversals", s.reversals, true);
     out("energy_E", s.E, false);
+    out("gross_work_W", s.W, false);
+    out("given_back_R", s.R, false);
     out("knee_overlap", s.unloading ? s.xx : 0.0, false);
     out("clamped_unloadings", s.clamped_chord + s.clamped_drop, true);
   }
@@ -215,5 +262,8 @@ struct Pournin {
     return 2.0 / std::sqrt(k);
   }
 };
+
+using Pournin = PourninModel<PrintedReference>;
+using PourninGross = PourninModel<GrossReference>;
 
 }  // namespace dem

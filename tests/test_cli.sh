@@ -33,6 +33,10 @@ expect_refusal --mu       collision-walton --mu -0.1
 expect_refusal --alpha    column-pournin --alpha 0.9
 expect_refusal --alpha    bead_on_plane-pournin --e-n 0.9 --alpha 0.9 --vtk-every 10
 expect_refusal --alpha-t  collision-pournin --e-t 0.5 --alpha-t 0.3
+expect_refusal --alpha    column-pournin_gross --alpha 0.9
+expect_refusal --alpha    bead_on_plane-pournin_gross --e-n 0.9 --alpha 0.9 --vtk-every 10
+expect_refusal --alpha    collision-pournin_gross --alpha 0
+expect_refusal --alpha-t  collision-pournin_gross --e-t 0.5 --alpha-t 0.3
 expect_refusal --dt       collision-pournin --dt 1e-4
 expect_refusal --dt       column-walton --dt -1e-7 --vtk-every 1
 expect_refusal --v0       column-pournin --v0 0.2
@@ -59,7 +63,8 @@ for args in "--speed 1000 --angle 30" "--speed 1000" "--speed 500 --angle 60 --w
 done
 
 # Good runs: no NaN anywhere in their summaries.
-for b in collision-viscoelastic collision-walton collision-pournin column-pournin bead_on_plane-walton; do
+for b in collision-viscoelastic collision-walton collision-pournin column-pournin bead_on_plane-walton \
+         collision-pournin_gross column-pournin_gross bead_on_plane-pournin_gross; do
   rm -rf "$dir/good"
   if ! "$bin/$b" --out "$dir/good" > /dev/null 2> "$dir/stderr"; then echo "FAIL: $b: $(cat "$dir/stderr")"; fail=1; continue; fi
   if grep -qi nan "$dir/good/summary.json"; then echo "FAIL: $b wrote NaN"; fail=1; fi

@@ -110,6 +110,17 @@ BOOST_AUTO_TEST_CASE(pournin_random_paths_never_create_energy) {
     }
 }
 
+// The gross reading (e^2 W - R) on the same paths: its ledger too is exact, and it never gives
+// back more than it received (tests/test_gross.cpp checks its ratio).
+BOOST_AUTO_TEST_CASE(pournin_gross_random_paths_never_create_energy) {
+  for (double e : {0.3, 0.7, 0.9, 1.0})
+    for (double a_frac : {0.1, 0.5, 0.99, 1.0}) {
+      const double e2 = e * e, alpha = a_frac * e2, k1 = 1e5;
+      check_energy_bookkeeping<PourninGrossLaw>(
+          {k1, alpha * k1, e2}, [&](const PourninGrossLaw::State& s) { return std::max(k1, s.k2a); }, 29);
+    }
+}
+
 // Along any path the paper's model stays between 2b and the virgin line, and E never falls
 // below the energy of 2b: the invariant E - k2b xi^2/2 >= 0 that makes every unloading give
 // back at most E (README, "The bound on alpha").

@@ -124,6 +124,8 @@ BOOST_AUTO_TEST_CASE(round_trip_matches_the_simulator) {
       BOOST_CHECK_EQUAL(field(C, "stored_energy", true).values[k], n.stored + t.stored);
       BOOST_CHECK_CLOSE_FRACTION(field(C, "dissipated_energy", true).values[k], n.dissipated() + t.dissipated(), 1e-12);
       BOOST_CHECK_EQUAL(field(C, "energy_E", true).values[k], c.normal.E);
+      BOOST_CHECK_EQUAL(field(C, "gross_work_W", true).values[k], c.normal.W);
+      BOOST_CHECK_EQUAL(field(C, "given_back_R", true).values[k], c.normal.R);
     };
     for (std::size_t k = 0; k < pc.size(); ++k) check_contact(k, pc[k], false);
     for (std::size_t k = 0; k < wc.size(); ++k) check_contact(pc.size() + k, wc[k], true);
