@@ -1,5 +1,5 @@
 #!/usr/bin/python3
-"""Reproduce the paper's numerical experiments (Figs. 4-8) with the three force models.
+"""Reproduce the paper's numerical experiments (Figs. 4-8) with the four force models.
 
     /usr/bin/python3 cases/reproduce.py --bin build/bin --out results
 
@@ -7,6 +7,9 @@ Runs the case binaries (column-<model>, bead_on_plane-<model>), keeps every run'
 under OUT/runs/, writes one CSV and one PNG per figure into OUT/, and a report OUT/report.md
 that lists every figure with its numbers and states, for each claim of the paper, whether
 these runs reproduce it. Nothing here is tuned: the binaries run the equations as written.
+The paper's model runs in two readings of "the energy brought" (docs/pournin_gross.md):
+as printed (pournin, each unloading aims at e_n^2 E) and gross (pournin_gross, at e_n^2 W - R);
+beyond the figures, a map over (e_n, alpha) of the column and Fig. 6's t_e against alpha.
 """
 import argparse
 import concurrent.futures as cf
@@ -23,10 +26,15 @@ import matplotlib
 matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 
-MODELS = ["viscoelastic", "walton", "pournin"]
+MODELS = ["viscoelastic", "walton", "pournin", "pournin_gross"]
+READINGS = ["pournin", "pournin_gross"]  # the paper's model, as printed and gross
 LABEL = {"viscoelastic": "viscoelastic (Eqs. 10-11)", "walton": "Walton-Braun (Eqs. 12-15)",
-         "pournin": "paper's model (Eqs. 25-30)"}
-COLOR = {"viscoelastic": "tab:blue", "walton": "tab:orange", "pournin": "tab:green"}
+         "pournin": "paper's model, printed (e^2 E)", "pournin_gross": "paper's model, gross (e^2 W - R)"}
+COLOR = {"viscoelastic": "tab:blue", "walton": "tab:orange", "pournin": "tab:green", "pournin_gross": "tab:red"}
+# Map over (e_n, alpha) at l_i = 0, alpha as a fraction of its bound e_n^2; Fig. 6's t_e scan.
+MAP_EN = [0.3, 0.5, 0.7, 0.8, 0.9, 0.95]
+MAP_FRAC = [0.02, 0.05, 0.1, 0.15, 0.2, 0.25, 0.3, 0.35, 0.4, 0.45, 0.5, 0.6, 0.7, 0.8, 0.9, 1.0]
+TE_EN, TE_STEPS = [0.9, 0.95], 20
 V0, TC, EN, ALPHA = -0.2, 1e-4, 0.9, 0.5  # the paper's column defaults
 
 
@@ -85,12 +93,30 @@ def main():
         # alpha <= e_n^2), the other two models alongside, and alpha = 0.9 at e_n = 0.9.
         bead = {("pournin", 0.5): ["--e-n", "0.95", "--alpha", "0.5"],
                 ("pournin", 0.9): ["--e-n", "0.95", "--alpha", "0.9"],
+                ("pournin_gross", 0.5): ["--e-n", "0.95", "--alpha", "0.5"],
+                ("pournin_gross", 0.9): ["--e-n", "0.95", "--alpha", "0.9"],
                 ("viscoelastic", None): ["--e-n", "0.95"], ("walton", None): ["--e-n", "0.95"],
                 ("pournin-refused", 0.9): ["--e-n", "0.9", "--alpha", "0.9"]}
         for (m, al), args in bead.items():
             jobs[("bead", m, al)] = pool.submit(run, exe[("bead_on_plane", m.split("-")[0])],
                                                 args + ["--duration", "0.02", "--sample-every", "4"],
                                                 os.path.join(runs, f"bead_{m}_{al}"))
+        # Fig. 6 redone: t_e against alpha over (0, e_n^2], both readings, 500 t_c.
+        for en in TE_EN:
+            for k in range(1, TE_STEPS + 1):
+                al = en * en if k == TE_STEPS else en * en * k / TE_STEPS  # the bound itself, to the bit
+                for m in READINGS:
+                    jobs[("te", m, en, k)] = pool.submit(run, exe[("bead_on_plane", m)],
+                                                         ["--e-n", repr(en), "--alpha", repr(al), "--sample-every", "1000"],
+                                                         os.path.join(runs, f"te_{m}_{en}_{k:02d}"))
+        # The map over (e_n, alpha) at l_i = 0; Walton does not depend on alpha.
+        for en in MAP_EN:
+            jobs[("map", "walton", en, None)] = pool.submit(run, exe[("column", "walton")], ["--e-n", repr(en)],
+                                                            os.path.join(runs, f"map_walton_{en}"))
+            for f in MAP_FRAC:
+                for m in READINGS:
+                    jobs[("map", m, en, f)] = pool.submit(run, exe[("column", m)], ["--e-n", repr(en), "--alpha", repr(f * en * en)],
+                                                          os.path.join(runs, f"map_{m}_{en}_{f}"))
         res = {k: v.result() for k, v in jobs.items()}
     for k, (s, err) in res.items():
         if s is None and k != ("bead", "pournin-refused", 0.9):
@@ -134,7 +160,7 @@ def main():
     report.append("")
 
     # ---------------------------------------------------------------- Fig. 5
-    fig, axes = plt.subplots(3, 4, figsize=(12, 8))
+    fig, axes = plt.subplots(len(MODELS), 4, figsize=(12, 2.7 * len(MODELS)))
     paths = {}
     for i, m in enumerate(MODELS):
         pts = read_csv(os.path.join(runs, f"column_{m}_gap0", "force_overlap.csv"))
@@ -144,7 +170,7 @@ def main():
             ax = axes[i][j]
             ax.plot([1e6 * float(p["overlap"]) for p in sel], [float(p["force"]) for p in sel], color=COLOR[m], lw=0.8)
             ax.set_title(f"{m}, contact {c}", fontsize=9)
-            if i == 2:
+            if i == len(MODELS) - 1:
                 ax.set_xlabel(r"overlap $\xi_n$ ($\mu$m)")
             if j == 0:
                 ax.set_ylabel(r"force $\phi_n$ (N)")
@@ -234,21 +260,27 @@ def main():
     report.append("")
 
     # ---------------------------------------------------------------- Fig. 6
-    fig, ax = plt.subplots(figsize=(7, 4))
+    fig, axes = plt.subplots(1, 2, figsize=(12, 4))
     bead_rows = []
-    for (m, al) in [("pournin", 0.5), ("pournin", 0.9), ("viscoelastic", None), ("walton", None)]:
+    for (m, al) in [("pournin", 0.5), ("pournin", 0.9), ("pournin_gross", 0.5), ("pournin_gross", 0.9),
+                    ("viscoelastic", None), ("walton", None)]:
         folder = os.path.join(runs, f"bead_{m}_{al}")
         h = read_csv(os.path.join(folder, "overlap.csv"))
         lab = f"{m}, alpha = {al}" if al else m
-        ax.plot([1e3 * float(r["time"]) for r in h], [1e9 * float(r["overlap"]) for r in h], lw=0.7, label=lab)
+        col = {("pournin", 0.9): "tab:olive", ("pournin_gross", 0.9): "tab:purple"}.get((m, al), COLOR[m])
+        for ax, reading in zip(axes, READINGS):
+            if m == reading or (m == "viscoelastic") or (m == "walton" and reading == "pournin"):
+                ax.plot([1e3 * float(r["time"]) for r in h], [1e9 * float(r["overlap"]) for r in h], lw=0.7, color=col, label=lab)
         os.replace(os.path.join(folder, "overlap.csv"), os.path.join(out, f"fig6_overlap_{m}_{al}.csv"))
         s = res[("bead", m, al)][0]
         bead_rows.append((lab, s))
-    ax.set_xlabel("time (ms)")
-    ax.set_ylabel("overlap (nm)")
-    ax.set_xlim(0, 3)
-    ax.set_title("Fig. 6: bead (0.188 kg) released on a plane, e_n = 0.95")
-    ax.legend(fontsize=8)
+    for ax, reading, xmax in zip(axes, READINGS, (3, 8)):
+        ax.set_xlabel("time (ms)")
+        ax.set_ylabel("overlap (nm)")
+        ax.set_xlim(0, xmax)
+        ax.set_title(f"{LABEL[reading]}")
+        ax.legend(fontsize=8)
+    fig.suptitle("Fig. 6: bead (0.188 kg) released on a plane, e_n = 0.95")
     fig.tight_layout()
     fig.savefig(os.path.join(out, "fig6_overlap.png"), dpi=120)
     plt.close(fig)
@@ -259,53 +291,188 @@ def main():
                "| run | settled | t_e (s) | force/weight range, last 10% | mean overlap, last 10% (nm) |", "|---|---|---|---|---|"]
     for lab, s in bead_rows:
         te = f"{s['t_e']:.3g}" if s["settled"] else "-"
-        report.append(f"| {lab} | {'yes' if s['settled'] else 'no'} | {te} | {s['late_force_range_over_weight']:.3f} | {1e9 * s['late_mean_overlap']:.3f} |")
+        report.append(f"| {lab} | {'yes' if s['settled'] else 'no'} | {te} | {s['late_force_range_over_weight']:.3g} | {1e9 * s['late_mean_overlap']:.3f} |")
     report += ["", f"alpha = 0.9 at e_n = 0.9: the program says `{refused[1] if refused[0] is None else 'accepted (unexpected)'}` (exit status 2).", ""]
+
+    # ---------------------------------------------------------------- Fig. 6 redone: t_e(alpha)
+    te_rows, te = [], {}
+    for en in TE_EN:
+        for k in range(1, TE_STEPS + 1):
+            al = en * en if k == TE_STEPS else en * en * k / TE_STEPS
+            row = [en, al]
+            for m in READINGS:
+                s = res[("te", m, en, k)][0]
+                te[(m, en, k)] = s["t_e"] if s["settled"] else None
+                row += [s["t_e"] if s["settled"] else "", s["final_overlap"]]
+            te_rows.append(row)
+    write_csv(os.path.join(out, "fig6_t_e.csv"), ["e_n", "alpha"] + [f"{m}_{q}" for m in READINGS for q in ("t_e", "final_overlap")], te_rows)
+    fig, ax = plt.subplots(figsize=(6.5, 4))
+    for en, ls in zip(TE_EN, ("o-", "s--")):
+        pts = [(en * en * k / TE_STEPS, te[("pournin_gross", en, k)]) for k in range(1, TE_STEPS + 1) if te[("pournin_gross", en, k)]]
+        ax.plot([p[0] for p in pts], [1e3 * p[1] for p in pts], ls, ms=4, color=COLOR["pournin_gross"], label=f"gross reading, e_n = {en}")
+    ax.axvline(0.5, color="k", lw=0.6, ls=":")
+    ax.set_yscale("log")
+    ax.set_xlabel(r"$\alpha$ (up to its bound $e_n^2$)")
+    ax.set_ylabel(r"$t_e$ (ms)")
+    ax.set_title("Fig. 6 redone: time to rest against alpha (printed reading: never)")
+    ax.grid(True, which="both", alpha=0.3)
+    ax.legend(fontsize=8)
+    fig.tight_layout()
+    fig.savefig(os.path.join(out, "fig6_t_e.png"), dpi=130)
+    plt.close(fig)
+    te_claim = []
+    for en in TE_EN:
+        vals = [(en * en * k / TE_STEPS, te[("pournin_gross", en, k)]) for k in range(1, TE_STEPS + 1)]
+        ok = [v for v in vals if v[1] is not None]
+        best = min(ok, key=lambda v: v[1]) if ok else None
+        printed_settled = sum(1 for k in range(1, TE_STEPS + 1) if te[("pournin", en, k)] is not None)
+        te_claim.append((en, len(ok), best, vals[-1], printed_settled))
+    report += ["## Fig. 6 redone: t_e against alpha", "", "![t_e against alpha](fig6_t_e.png)", "",
+               f"{TE_STEPS} values of alpha from e_n^2/{TE_STEPS} to e_n^2 per e_n, 500 t_c each, tolerance 1e-3 "
+               "(`fig6_t_e.csv`, with the final overlaps). The gross reading comes to rest on 2b, at "
+               "mg/(alpha k1): once the reloads are short every unloading drops to 2b, and each drop-and-reload from rest "
+               "multiplies the distance to mg/k(2b) by (1 - 2 alpha) (docs/pournin_gross.md), fastest at alpha = 1/2 "
+               "(dotted line).", "",
+               "| e_n | gross: settled runs | smallest t_e (alpha) | t_e at alpha = e_n^2 | printed: settled runs |", "|---|---|---|---|---|"]
+    for en, n_ok, best, last, n_printed in te_claim:
+        bt = f"{1e3 * best[1]:.3f} ms ({best[0]:.3g})" if best else "-"
+        lt = f"{1e3 * last[1]:.3f} ms" if last[1] else "not settled"
+        report.append(f"| {en} | {n_ok} of {TE_STEPS} | {bt} | {lt} | {n_printed} of {TE_STEPS} |")
+    report.append("")
+
+    # ---------------------------------------------------------------- the (e_n, alpha) map
+    map_rows, dev, eps_map = [], {}, {}
+    for en in MAP_EN:
+        target = 1 - en * en
+        sw = res[("map", "walton", en, None)][0]
+        wr = [c["dissipated"] / c["work_in"] for c in sw["contacts"]]
+        dev[("walton", en)] = max(abs(r / target - 1) for r in wr)
+        eps_map[("walton", en)] = sw["epsilon"]
+        map_rows.append([en, "", "", "walton", sw["epsilon"], min(wr), max(wr), dev[("walton", en)], 0])
+        for f in MAP_FRAC:
+            for m in READINGS:
+                sm = res[("map", m, en, f)][0]
+                r = [c["dissipated"] / c["work_in"] for c in sm["contacts"]]
+                dev[(m, en, f)] = max(abs(x / target - 1) for x in r)
+                eps_map[(m, en, f)] = sm["epsilon"]
+                clamped = sum(c["clamped_unloadings"] for c in sm["contacts"])
+                map_rows.append([en, f * en * en, f, m, sm["epsilon"], min(r), max(r), dev[(m, en, f)], clamped])
+    write_csv(os.path.join(out, "map_en_alpha.csv"),
+              ["e_n", "alpha", "alpha_over_e2", "model", "epsilon", "ratio_min", "ratio_max", "max_rel_dev", "clamped_unloadings"], map_rows)
+    fig, axes = plt.subplots(1, 2, figsize=(12, 4.5))
+    cmap = plt.get_cmap("viridis")
+    for i, en in enumerate(MAP_EN):
+        col = cmap(i / (len(MAP_EN) - 1))
+        for m, ls in (("pournin_gross", "o-"), ("pournin", "s--")):
+            axes[0].plot(MAP_FRAC, [1 - eps_map[(m, en, f)] for f in MAP_FRAC], ls, ms=3, color=col, mfc="none" if m == "pournin" else col,
+                         label=f"e_n = {en}" if m == "pournin_gross" else None)
+            axes[1].semilogy(MAP_FRAC, [max(dev[(m, en, f)], 1e-16) for f in MAP_FRAC], ls, ms=3, color=col,
+                             mfc="none" if m == "pournin" else col, label=f"e_n = {en}" if m == "pournin_gross" else None)
+        for ax, v in ((axes[0], 1 - eps_map[("walton", en)]), (axes[1], dev[("walton", en)])):
+            ax.axhline(v, color=col, lw=0.8, ls=":")
+    axes[1].axhline(0.01, color="k", lw=1)
+    axes[0].set_ylabel(r"energy dissipated by the column, $1 - \epsilon$")
+    axes[1].set_ylabel(r"max over contacts of $|(E_d/W)/(1 - e_n^2) - 1|$")
+    for ax in axes:
+        ax.set_xlabel(r"$\alpha / e_n^2$")
+        ax.grid(True, which="both", alpha=0.3)
+    axes[0].legend(fontsize=7, title="solid: gross, dashed: printed, dotted: Walton", title_fontsize=7)
+    fig.suptitle("The column at l_i = 0 over (e_n, alpha); the black line is 1 %")
+    fig.tight_layout()
+    fig.savefig(os.path.join(out, "map_en_alpha.png"), dpi=120)
+    plt.close(fig)
+    within = {}
+    for en in MAP_EN:
+        ok = []
+        for f in MAP_FRAC:
+            if dev[("pournin_gross", en, f)] > 0.01:
+                break
+            ok.append(f)
+        within[en] = ok[-1] if ok else None
+    report += ["## The column at l_i = 0 over (e_n, alpha)", "", "![map](map_en_alpha.png)", "",
+               f"e_n in {MAP_EN}, alpha/e_n^2 in {MAP_FRAC}; Walton's model has no alpha (`map_en_alpha.csv`: epsilon, "
+               "the range of E_d/W over the 10 contacts, its largest relative deviation from 1 - e_n^2, and the "
+               "clamped unloadings).", "",
+               "| e_n | gross: 1 - epsilon at alpha/e_n^2 = 0.02 .. 1 | printed: 1 - epsilon | Walton: 1 - epsilon | gross: largest deviation of E_d/W | printed | Walton | gross within 1 % for alpha <= |",
+               "|---|---|---|---|---|---|---|---|"]
+    for en in MAP_EN:
+        g = [1 - eps_map[("pournin_gross", en, f)] for f in MAP_FRAC]
+        pr = [1 - eps_map[("pournin", en, f)] for f in MAP_FRAC]
+        dg = [dev[("pournin_gross", en, f)] for f in MAP_FRAC]
+        dp = [dev[("pournin", en, f)] for f in MAP_FRAC]
+        w = within[en]
+        report.append(f"| {en} | {g[0]:.3f} .. {g[-1]:.3f} | {pr[0]:.3f} .. {pr[-1]:.3f} | {1 - eps_map[('walton', en)]:.3f} | "
+                      f"{min(dg):.1e} .. {max(dg):.2f} | {min(dp):.2f} .. {max(dp):.2f} | {dev[('walton', en)]:.2f} | "
+                      + (f"{w * en * en:.3g} (alpha/e_n^2 = {w})" if w else "none tested") + " |")
+    report += ["", "**Which alpha to use.** With the gross reading every contact of the dense column keeps E_d/W within "
+               "1 % of 1 - e_n^2 for the alphas in the last column (up to the first grid value that breaks it). What breaks it "
+               "are unloadings that must drop to 2b: their shortfall is bounded by (1 - e_n^2)^2 alpha^2 k1 x^2 / (2 (e_n^2 - "
+               "alpha)) per reload (docs/pournin_gross.md), small for small alpha. The printed reading is off by tens of "
+               "percent for every alpha; Walton's model has no such parameter.", ""]
 
     # ---------------------------------------------------------------- claims
     smallest = {m: 1 - eps[m][1] for m in MODELS}
     usual_10 = all(abs(diss0[m] - 0.1) < 0.03 for m in ("viscoelastic", "walton"))
-    more = all(diss0["pournin"] > diss0[m] for m in ("viscoelastic", "walton"))
-    g0 = ratio_stats(s0, "pournin", "work_in")
-    n0 = ratio_stats(s0, "pournin", "net_at_last_unloading")
-    ok_net = sum(1 for c in s0["pournin"]["contacts"] if abs(c["dissipated"] / c["net_at_last_unloading"] - (1 - EN ** 2)) < 1e-6)
-    chords = sum(c["clamped_chord"] for c in s0["pournin"]["contacts"])
-    off_unclamped = sum(1 for c in s0["pournin"]["contacts"]
-                        if abs(c["dissipated"] / c["net_at_last_unloading"] - (1 - EN ** 2)) >= 1e-6 and c["clamped_unloadings"] == 0)
-    settled = [lab for lab, s in bead_rows if s["settled"]]
+    target = 1 - EN ** 2
+    small = [k for k, r in enumerate([0.0] + ratios) if r <= 0.1]
     report += ["## The paper's claims against these runs", "",
+               "Each claim is checked for both readings of the paper's model: *printed* (each unloading aims at e_n^2 E, "
+               "E the net energy of Eq. 25) and *gross* (at e_n^2 W - R, W the work of all loading phases, R what was "
+               "already given back; docs/pournin_gross.md).", "",
                f"1. *\"For dense media the usual models dissipate about ten percent of the initial energy\"* (Sec. IV.B). "
                f"At l_i = 0: viscoelastic {100 * diss0['viscoelastic']:.1f}%, Walton {100 * diss0['walton']:.1f}% "
                f"(at the smallest ratio {ratios[0]:.0e}: {100 * smallest['viscoelastic']:.1f}%, {100 * smallest['walton']:.1f}%). "
                + ("**Reproduced** for both." if usual_10 else
-                  "**Reproduced for the viscoelastic model only.**" if abs(diss0["viscoelastic"] - 0.1) < 0.03 else "**Not reproduced.**"),
-               f"2. *\"The new model dissipates more than the others at small gaps\"* (Sec. VI, Figs. 4, 8). At l_i = 0 "
-               f"it dissipates {100 * diss0['pournin']:.1f}%: "
-               + ("**reproduced**." if more else
-                  ("more than the viscoelastic model but less than Walton's: **not reproduced** against Walton."
-                   if diss0["pournin"] > diss0["viscoelastic"] else "**not reproduced**.")),
-               f"3. *\"E_d/E is always 1 - e_n^2 independently of the loading-unloading history\"* (Sec. VI, Fig. 7). "
-               f"With E the gross work of all loading phases, at l_i = 0 the paper's model gives {g0[0]:.3f} .. {g0[1]:.3f} "
-               f"against 1 - e_n^2 = {1 - EN ** 2:.2f}: **not reproduced**. With E the net work at the start of the last "
-               f"unloading it gives {n0[0]:.3f} .. {n0[1]:.3f}; {ok_net} of 10 contacts hold 1 - e_n^2 to 1e-6, and of the "
-               f"others {10 - ok_net - off_unclamped} had unloadings where Eq. (27) put the knee outside [0, xi] (clamped "
-               f"unloadings above), {off_unclamped} had none. The claim is an identity for the net reading whenever Eq. (27) "
-               "is admissible; in the dense column it often is not: E keeps the energy already dissipated by earlier cycles, "
-               f"and in {chords} unloadings e_n^2 E exceeded what even the chord to the origin can give back (knee below 0). "
-               "**Not reproduced.**",
-               f"4. *\"The bead on a plane reaches equilibrium after t_e, the sooner the larger alpha\"* (Sec. V, Fig. 6). "
-               + ("Settled runs: " + ", ".join(settled) + ". " if settled else "")
-               + "With the paper's model the bead does not settle: after a rebound on 2b it reloads at k(1), and Eq. (27) "
-               "then puts the next knee on the reversal point, so the unloading retraces the reloading line and no energy is "
-               "dissipated (an undamped cycle; exact at alpha = 1/2, tested in `tests/test_bead_on_plane.cpp`). The larger "
-               "alpha gives the smaller cycle. **Not reproduced.**",
-               "5. *Eq. (30), 0 < alpha <= 1 - e_n^2.* The paper's own runs (alpha = 0.5, 0.9 at e_n = 0.9) violate it; the "
+                  "**Reproduced for the viscoelastic model only.**" if abs(diss0["viscoelastic"] - 0.1) < 0.03 else "**Not reproduced.**")]
+    # 2. more dissipation at small gaps
+    line = "2. *\"The new model dissipates more than the others at small gaps\"* (Sec. VI, Figs. 4, 8). "
+    for m in READINGS:
+        more = all(diss0[m] > diss0[o] for o in ("viscoelastic", "walton"))
+        n_more = sum(1 for k in small if all(eps[m][k] < eps[o][k] for o in ("viscoelastic", "walton")))
+        line += (f"{'Printed' if m == 'pournin' else 'Gross'} reading: {100 * diss0[m]:.1f}% at l_i = 0, more than both classic models "
+                 f"at {n_more} of the {len(small)} gap ratios <= 0.1: "
+                 + ("**reproduced**. " if more and n_more == len(small) else
+                    "**not reproduced** (more than the viscoelastic model, less than Walton's). " if diss0[m] > diss0["viscoelastic"] else "**not reproduced**. "))
+    report.append(line)
+    # 3. E_d/W = 1 - e_n^2 per contact
+    line = (f"3. *\"E_d/E is always 1 - e_n^2 independently of the loading-unloading history\"* (Sec. VI, Fig. 7), E the gross "
+            f"work of all loading phases. At l_i = 0, alpha = {ALPHA}: ")
+    for m in READINGS:
+        g0 = ratio_stats(s0, m, "work_in")
+        n_ok = sum(1 for c in s0[m]["contacts"] if abs(c["dissipated"] / c["work_in"] - target) < 1e-6)
+        cl = sum(c["clamped_unloadings"] for c in s0[m]["contacts"])
+        line += (f"{'printed' if m == 'pournin' else 'gross'} reading {g0[0]:.4f} .. {g0[1]:.4f} against {target:.2f}, "
+                 f"{n_ok} of 10 contacts within 1e-6, {cl} clamped unloadings; ")
+    fg = min((f for f in MAP_FRAC if abs(f * EN * EN - 0.05) < 0.02), key=lambda f: abs(f * EN * EN - 0.05))
+    line += (f"at alpha = {fg * EN * EN:.3g} the gross reading's largest deviation is {dev[('pournin_gross', EN, fg)]:.1e} "
+             f"(printed {dev[('pournin', EN, fg)]:.2f}). Printed reading: **not reproduced** (it holds for the net energy at the "
+             "last unloading when Eq. 27 is admissible, README item 8). Gross reading: an identity whenever the contact's "
+             "last unloading is admissible, **reproduced for small alpha** (to round-off at alpha = "
+             f"{fg * EN * EN:.3g}; within 1 % up to alpha = {within[EN] * EN * EN if within[EN] else 0:.3g} at e_n = {EN}), "
+             f"**not at the paper's alpha = {ALPHA}**, where unloadings that must drop to 2b give back more than aimed.")
+    report.append(line)
+    # 4. the bead
+    line = ("4. *\"The bead on a plane reaches equilibrium after t_e, the sooner the larger alpha, with a minimal t_e at the "
+            "largest alpha\"* (Sec. V, Fig. 6). Printed reading: the bead never settles (" + ", ".join(
+                f"{c[4]} of {TE_STEPS} alphas at e_n = {c[0]}" for c in te_claim)
+            + " settled): after a rebound on 2b it reloads at k(1) and Eq. (27) puts the next knee on the reversal point, an "
+            "undamped cycle (tests/test_bead_on_plane.cpp): **not reproduced**. Gross reading: it settles for "
+            + ", ".join(f"{c[1]} of {TE_STEPS} alphas at e_n = {c[0]}" for c in te_claim)
+            + ", resting on 2b at mg/(alpha k1); t_e depends on alpha, "
+            + "; ".join(f"at e_n = {c[0]} smallest {1e3 * c[2][1]:.2f} ms at alpha = {c[2][0]:.3g}, {1e3 * c[3][1]:.2f} ms at alpha = e_n^2"
+                        for c in te_claim if c[2] and c[3][1])
+            + ". Larger alpha settles sooner up to alpha near 1/2 (**reproduced** there) and later above it (**not "
+            "reproduced**: the minimum is near alpha = 1/2, not at the bound; Fig. 6's two values at e_n = 0.95 settle at "
+            + " and ".join(f"{1e3 * s['t_e']:.2f} ms ({lab.split(', ')[1]})" for lab, s in bead_rows if lab.startswith("pournin_gross"))
+            + ", the opposite of the paper's figure).")
+    report.append(line)
+    report += ["5. *Eq. (30), 0 < alpha <= 1 - e_n^2.* The paper's own runs (alpha = 0.5, 0.9 at e_n = 0.9) violate it; the "
                "bound under which Eqs. (26)-(27) never give back more than was brought is alpha <= e_n^2 (README), which we "
-               "enforce.", "",
-               f"Total wall time of this reproduction: {time.time() - t0:.1f} s.", ""]
+               "enforce for both readings (a single contact is the same law in both).", "",
+               f"Total wall time of this reproduction: {time.time() - t0:.1f} s ({len(res)} runs).", ""]
     with open(os.path.join(out, "report.md"), "w") as f:
         f.write("\n".join(report))
-    print(f"wrote {out}/report.md and figures 4-8 ({time.time() - t0:.1f} s)")
+    print(f"wrote {out}/report.md, figures 4-8, t_e(alpha) and the (e_n, alpha) map ({len(res)} runs, {time.time() - t0:.1f} s)")
 
 
 if __name__ == "__main__":

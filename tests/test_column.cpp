@@ -8,7 +8,7 @@
 #include "models/walton.hpp"
 
 using namespace dem;
-using Models = std::tuple<Viscoelastic, Walton, Pournin>;
+using Models = std::tuple<Viscoelastic, Walton, Pournin, PourninGross>;
 
 namespace {
 column::Config config(double gap) {
