@@ -26,7 +26,11 @@
 //    It lies beyond xi when T < k2b xi^2 / 2, typically a short reload from 2b (a reload by
 //    d from (x_P, k2b x_P) right after an admissible unloading needs d > 2 (1 - e^2) alpha x_P /
 //    (e^2 - alpha)); then the contact drops to 2b and gives back k2b xi^2 / 2 > T, the least
-//    any path above 2b can. R keeps the excess, so a later larger unloading aims lower.
+//    any path above 2b can. R keeps the excess, so a later larger unloading aims lower. Each
+//    reload from x_s raises the excess by at most (1 - e^2)^2 alpha^2 k1 x_s^2 / (2 (e^2 -
+//    alpha)), so at the end of a contact 0 <= (1 - e^2) - E_d/W <= (sum of those) / W: never
+//    more than 1 - e^2 dissipated, short of it by O(alpha^2) only through drops.
+//    Tangentially, a spring cut by sliding restarts as a fresh one (W = E, R = 0).
 //
 // Bound on alpha (README, "The bound on alpha"): for a single loading E = k1 xi^2/2 and
 // xi_x = xi (1 - e^2)/(1 - alpha), inside [0, xi] only if alpha <= e^2. Above it, Eqs.

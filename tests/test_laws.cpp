@@ -44,8 +44,11 @@ struct FineQuadrature {
     const double x0 = s.xi;
     const int n = 200;
     for (int k = 1; k <= n; ++k) {
-      const double a = s.xi, fa = s.phi, b = x0 + (x - x0) * k / n;
+      const double a = s.xi, b = x0 + (x - x0) * k / n;
       const double fb = Law::advance(c, s, b);
+      // From a on the branch now taken: a drop to 2b at a reversal is a vertical jump at a, which
+      // does no work (the gross reading drops after every short reload from 2b).
+      const double fa = Law::force_at(c, s, a);
       const double w = 0.5 * (fa + fb) * (b - a);
       if (b > a) in += w; else ret -= w;
     }
@@ -53,8 +56,11 @@ struct FineQuadrature {
 };
 
 // max_slope(state): the steepest branch the law has used so far (for the quadrature bound).
+// force_roundoff: relative agreement of the law's and the twin's forces (their sums differ in
+// round-off only).
 template <class Law, class MaxSlope>
-void check_energy_bookkeeping(const typename Law::Coeffs& c, MaxSlope max_slope, unsigned seed) {
+void check_energy_bookkeeping(const typename Law::Coeffs& c, MaxSlope max_slope, unsigned seed,
+                              double force_roundoff = 1e-12) {
   std::mt19937 rng(seed);
   const double xi_max = 1e-4;
   for (int trial = 0; trial < 20; ++trial) {
@@ -68,7 +74,7 @@ void check_energy_bookkeeping(const typename Law::Coeffs& c, MaxSlope max_slope,
       Law::advance(c, s, xs[k]);
       fine.to(c, xs[k]);
       k_max = std::max(k_max, max_slope(s));
-      BOOST_REQUIRE_SMALL(s.phi - fine.s.phi, 1e-12 * k_max * xi_max);
+      BOOST_REQUIRE_SMALL(s.phi - fine.s.phi, force_roundoff * k_max * xi_max);
       // Never more returned than received: what is left (dissipated) is never negative.
       const double scale = 1e-12 * (s.ledger.work_in + 1e-30);
       BOOST_REQUIRE_GE(s.ledger.dissipated(), -scale);
@@ -111,13 +117,16 @@ BOOST_AUTO_TEST_CASE(pournin_random_paths_never_create_energy) {
 }
 
 // The gross reading (e^2 W - R) on the same paths: its ledger too is exact, and it never gives
-// back more than it received (tests/test_gross.cpp checks its ratio).
+// back more than it received (tests/test_gross.cpp checks its ratio). Its target is a
+// difference of two sums that grow along the whole path (60 runs here without a fresh contact),
+// and the twin adds 200 times more terms: the knees, hence the forces, agree to the round-off of
+// W, not of the force (observed within 1e-11 k xi_max; we allow 1e-10).
 BOOST_AUTO_TEST_CASE(pournin_gross_random_paths_never_create_energy) {
   for (double e : {0.3, 0.7, 0.9, 1.0})
     for (double a_frac : {0.1, 0.5, 0.99, 1.0}) {
       const double e2 = e * e, alpha = a_frac * e2, k1 = 1e5;
       check_energy_bookkeeping<PourninGrossLaw>(
-          {k1, alpha * k1, e2}, [&](const PourninGrossLaw::State& s) { return std::max(k1, s.k2a); }, 29);
+          {k1, alpha * k1, e2}, [&](const PourninGrossLaw::State& s) { return std::max(k1, s.k2a); }, 29, 1e-10);
     }
 }
 

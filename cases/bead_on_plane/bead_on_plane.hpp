@@ -12,6 +12,10 @@
 //    k(1), and Eq. (27) then puts the next knee on the reversal point: the unloading retraces
 //    the reloading line and nothing is dissipated. The bead falls into an undamped cycle (exact
 //    at alpha = 1/2, tests/test_bead_on_plane.cpp) and never settles: there is no t_e.
+//  - the paper's model, gross reading (pournin_gross): each rebound gives back only e^2 of its
+//    new work, so rebounds shrink until every unloading drops to 2b; each drop-and-reload from
+//    rest multiplies the distance to x = mg/(alpha k1) by (1 - 2 alpha), and the bead rests on
+//    2b there, soonest near alpha = 1/2 (docs/pournin_gross.md, tests/test_gross.cpp).
 // t_e is the time after which |phi/(mg) - 1| stays below --tolerance for the rest of the run.
 #pragma once
 
