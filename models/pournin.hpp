@@ -50,6 +50,7 @@
 #include <algorithm>
 #include <array>
 #include <cmath>
+#include <type_traits>
 
 #include "common.hpp"
 #include "piecewise.hpp"
@@ -67,23 +68,28 @@ struct GrossReference {
   template <class State> static double target(const State& s, double e2) { return e2 * s.W - s.R; }
 };
 
-template <class Reference>
+// Bookkeeping (the energy ledger, reversal and clamp counts) is kept only when asked for;
+// the path needs its last point, E, W and R, the current branch and its knee.
+template <class Reference, bool Bookkeeping = true>
 struct PourninPath {
   struct Coeffs {
     double k1, k2b, e2;  // loading slope, final elastic slope (N/m), restitution squared
   };
-  struct State {
+  struct Path {
     double xi = 0, phi = 0;  // last point of the path
     double E = 0;            // Eq. (25)
     double W = 0, R = 0;     // gross work of the loading phases, work given back (E = W - R)
     double xr = 0, fr = 0;   // start of the current branch
     double xx = 0, k2a = 0;  // knee and 2a slope of the current unloading
     bool unloading = false;
+    Branch branch = Branch::loading;
+  };
+  struct Book : Path {
     int reversals = 0;
     int clamped_chord = 0, clamped_drop = 0;  // unloadings whose knee left [0, xi]
-    Branch branch = Branch::loading;
     Ledger ledger;
   };
+  using State = std::conditional_t<Bookkeeping, Book, Path>;
 
   struct Unloading {
     double fr, k2a, xx;
@@ -122,8 +128,10 @@ struct PourninPath {
     s.fr = u.fr;
     s.k2a = u.k2a;
     s.xx = u.xx;
-    s.clamped_chord += u.chord;
-    s.clamped_drop += u.drop;
+    if constexpr (Bookkeeping) {
+      s.clamped_chord += u.chord;
+      s.clamped_drop += u.drop;
+    }
   }
 
   static double stored(const Coeffs& c, const State& s) {
@@ -136,10 +144,10 @@ struct PourninPath {
   static double advance(const Coeffs& c, State& s, double x) {
     const bool up = x > s.xi, down = x < s.xi;
     if (down && !s.unloading) {
-      ++s.reversals;
+      if constexpr (Bookkeeping) ++s.reversals;
       begin_unloading(c, s);
     } else if (up && s.unloading) {  // reloading at slope k(1) from where we are
-      ++s.reversals;
+      if constexpr (Bookkeeping) ++s.reversals;
       s.unloading = false;
       s.xr = s.xi;
       s.fr = s.phi;
@@ -148,10 +156,12 @@ struct PourninPath {
                                               x, std::array<double, 1>{s.unloading ? s.xx : -1.0});
     s.E += dw;
     if (up) s.W += dw; else s.R -= dw;
-    s.ledger.add(dw, up);
     s.xi = x;
     s.phi = force_at(c, s, x);
-    s.ledger.stored = stored(c, s);
+    if constexpr (Bookkeeping) {
+      s.ledger.add(dw, up);
+      s.ledger.stored = stored(c, s);
+    }
     if (s.unloading) s.branch = x > s.xx ? Branch::unloading : Branch::final_elastic;
     else s.branch = s.xr == 0.0 && s.fr == 0.0 ? Branch::loading : Branch::reloading;
     return s.phi;
@@ -165,7 +175,7 @@ struct PourninPath {
     s.xr = s.fr = s.xx = s.k2a = 0.0;
     s.unloading = false;
     s.branch = x > 0 ? Branch::loading : Branch::none;
-    s.ledger.stored = stored(c, s);
+    if constexpr (Bookkeeping) s.ledger.stored = stored(c, s);
   }
 };
 
@@ -175,36 +185,40 @@ using PourninGrossLaw = PourninPath<GrossReference>;
 
 // The model in either reading; Pournin and PourninGross below. Same calibration, bound, time
 // step and output; only the knee of each unloading differs.
-template <class Reference>
+// Eq. (28) per unit effective mass, t(1) = t_c / 2; the same for both readings.
+struct PourninParams {
+  double k1n = 0, k1t = 0;  // Eq. (28) per unit effective mass, t(1) = t_c / 2
+  double alpha = 0, alpha_t = 0, e2n = 0, e2t = 0, mu = 0;
+
+  static PourninParams calibrate(const ContactSpec& s, bool tangential = true) {
+    validate_common(s, tangential);
+    PourninParams p;
+    p.alpha = s.alpha;
+    p.alpha_t = std::isnan(s.alpha_t) ? s.alpha : s.alpha_t;
+    p.e2n = s.e_n * s.e_n;
+    p.e2t = s.e_t * s.e_t;
+    require(p.alpha > 0 && p.alpha <= p.e2n, "--alpha", p.alpha,
+            "0 < alpha <= e_n^2 = " + fmt(p.e2n) +
+                " (the paper's Eq. 30 prints 1 - e_n^2; see README)");
+    if (tangential)
+      require(p.alpha_t > 0 && p.alpha_t <= p.e2t, "--alpha-t", p.alpha_t,
+              "0 < alpha_t <= e_t^2 = " + fmt(p.e2t) + " (alpha_t defaults to --alpha)");
+    const double t1 = 0.5 * s.t_c, w = pi / (2.0 * t1);
+    p.k1n = p.k1t = w * w;
+    p.mu = s.mu;
+    return p;
+  }
+};
+
+template <class Reference, bool Bookkeeping = true>
 struct PourninModel {
-  using Law = PourninPath<Reference>;
+  using Law = PourninPath<Reference, Bookkeeping>;
   static constexpr const char* name = Reference::model_name;
   static constexpr bool needs_rate = false;
   static constexpr bool hysteretic = true;
-
-  struct Params {
-    double k1n = 0, k1t = 0;  // Eq. (28) per unit effective mass, t(1) = t_c / 2
-    double alpha = 0, alpha_t = 0, e2n = 0, e2t = 0, mu = 0;
-
-    static Params calibrate(const ContactSpec& s, bool tangential = true) {
-      validate_common(s, tangential);
-      Params p;
-      p.alpha = s.alpha;
-      p.alpha_t = std::isnan(s.alpha_t) ? s.alpha : s.alpha_t;
-      p.e2n = s.e_n * s.e_n;
-      p.e2t = s.e_t * s.e_t;
-      require(p.alpha > 0 && p.alpha <= p.e2n, "--alpha", p.alpha,
-              "0 < alpha <= e_n^2 = " + fmt(p.e2n) +
-                  " (the paper's Eq. 30 prints 1 - e_n^2; see README)");
-      if (tangential)
-        require(p.alpha_t > 0 && p.alpha_t <= p.e2t, "--alpha-t", p.alpha_t,
-                "0 < alpha_t <= e_t^2 = " + fmt(p.e2t) + " (alpha_t defaults to --alpha)");
-      const double t1 = 0.5 * s.t_c, w = pi / (2.0 * t1);
-      p.k1n = p.k1t = w * w;
-      p.mu = s.mu;
-      return p;
-    }
-  };
+  static constexpr bool bookkeeping = Bookkeeping;
+  template <bool B> using variant = PourninModel<Reference, B>;
+  using Params = PourninParams;
 
   using NormalState = typename Law::State;
   using TangentialState = typename Law::State;
@@ -227,12 +241,12 @@ struct PourninModel {
   // loading phases and the work R given back (E = W - R), the knee of Eq. (27).
   template <class Out> static void output(const NormalState& s, Out&& out) {
     out("branch", static_cast<int>(s.branch), true);
-    out("reversals", s.reversals, true);
+    if constexpr (Bookkeeping) out("reversals", s.reversals, true);
     out("energy_E", s.E, false);
     out("gross_work_W", s.W, false);
     out("given_back_R", s.R, false);
     out("knee_overlap", s.unloading ? s.xx : 0.0, false);
-    out("clamped_unloadings", s.clamped_chord + s.clamped_drop, true);
+    if constexpr (Bookkeeping) out("clamped_unloadings", s.clamped_chord + s.clamped_drop, true);
   }
   template <class Out> static void output_tangential(const TangentialState& s, Out&& out) {
     out("tangential_branch", static_cast<int>(s.branch), true);
