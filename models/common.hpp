@@ -14,6 +14,14 @@
 #include <stdexcept>
 #include <string>
 
+// The force laws and the kinematics run inside the contact loop, once per contact and step:
+// inlined, their vectors stay in registers (a call passes them through memory).
+#if defined(__GNUC__)
+#define DEM_HOT [[gnu::always_inline]] inline
+#else
+#define DEM_HOT inline
+#endif
+
 namespace dem {
 
 using Vec3 = Eigen::Vector3d;

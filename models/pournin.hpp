@@ -227,11 +227,11 @@ struct PourninModel {
     return {p.k1n * m_eff, p.alpha * p.k1n * m_eff, p.e2n};
   }
 
-  static double normal_force(const Params& p, NormalState& s, const NormalGeometry& g) {
+  DEM_HOT static double normal_force(const Params& p, NormalState& s, const NormalGeometry& g) {
     return Law::advance(normal_coeffs(p, g.m_eff), s, g.overlap);
   }
 
-  static Vec3 tangential_force(const Params& p, TangentialState& s, TangentialGeometry& g,
+  DEM_HOT static Vec3 tangential_force(const Params& p, TangentialState& s, TangentialGeometry& g,
                                double normal_force) {
     return ScalarTangential<Law>::force({p.k1t * g.m_t, p.alpha_t * p.k1t * g.m_t, p.e2t},
                                                s, g, coulomb_limit(p.mu, normal_force));

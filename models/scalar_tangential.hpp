@@ -21,7 +21,7 @@ struct ScalarTangential {
   using State = typename Law::State;
   using Coeffs = typename Law::Coeffs;
 
-  static Vec3 force(const Coeffs& c, State& s, TangentialGeometry& g, double limit) {
+  DEM_HOT static Vec3 force(const Coeffs& c, State& s, TangentialGeometry& g, double limit) {
     const Vec3 old = g.overlap - g.increment;
     if (old.dot(g.overlap) < 0.0) {  // decision 3
       Law::advance(c, s, 0.0);

@@ -69,7 +69,7 @@ struct ViscoelasticT {
   using NormalState = std::conditional_t<Bookkeeping, NormalBook, NoState>;
   using TangentialState = std::conditional_t<Bookkeeping, TangentialBook, TangentialLean>;
 
-  static double normal_force(const Params& p, NormalState& s, const NormalGeometry& g) {
+  DEM_HOT static double normal_force(const Params& p, NormalState& s, const NormalGeometry& g) {
     const double k = p.kn * g.m_eff, c = p.cn * g.m_eff;
     const double phi = k * g.overlap + c * g.rate;
     if constexpr (Bookkeeping) {
@@ -87,7 +87,7 @@ struct ViscoelasticT {
 
   // Coulomb (Eq. 8) by cutting the spring so that the force law, evaluated on the new spring,
   // gives exactly the capped force: the next step starts from a consistent state.
-  static Vec3 tangential_force(const Params& p, TangentialState& s, TangentialGeometry& g,
+  DEM_HOT static Vec3 tangential_force(const Params& p, TangentialState& s, TangentialGeometry& g,
                                double normal_force) {
     const double k = p.kt * g.m_t, c = p.ct * g.m_t;
     const Vec3 old = g.overlap - g.increment;  // the ledger's: loading if the spring grows

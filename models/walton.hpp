@@ -127,11 +127,11 @@ struct WaltonT {
     return {p.k1n * m_eff, p.k2n * m_eff};
   }
 
-  static double normal_force(const Params& p, NormalState& s, const NormalGeometry& g) {
+  DEM_HOT static double normal_force(const Params& p, NormalState& s, const NormalGeometry& g) {
     return Law::advance(normal_coeffs(p, g.m_eff), s, g.overlap);
   }
 
-  static Vec3 tangential_force(const Params& p, TangentialState& s, TangentialGeometry& g,
+  DEM_HOT static Vec3 tangential_force(const Params& p, TangentialState& s, TangentialGeometry& g,
                                double normal_force) {
     return ScalarTangential<Law>::force({p.k1t * g.m_t, p.k2t * g.m_t}, s, g,
                                               coulomb_limit(p.mu, normal_force));

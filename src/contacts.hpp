@@ -25,10 +25,12 @@ struct Exchange {
   Vec3 arm = Vec3::Zero();
 };
 
-template <class Record>  // the slot state: plain data with a bool `active`
+template <class Record>  // the slot state: plain data
 struct ContactTable {
   Candidates rows;               // row[k] .. row[k+1]: slots of grain k, partners in `other`
-  std::vector<Record> rec;       // one record per slot; rec[e].active while in contact
+  std::vector<Record> rec;       // one record per slot, meaningful while on[e]
+  std::vector<std::uint8_t> on;  // 1 while the slot holds a contact (apart: the loop over
+                                 // candidates that do not touch never reads their records)
   std::vector<Exchange> out;     // one exchange per slot, zero while not in contact
   std::vector<std::uint32_t> col{0}, col_slot;  // transpose: slots whose partner is k
 
@@ -42,20 +44,21 @@ struct ContactTable {
   void adopt(Candidates&& next, bool transpose, Lost&& lost) {
     std::vector<Record> old_rec;
     old_rec.swap(rec);
-    struct Old { Candidates rows; std::vector<Exchange> out; };
-    const Old old_all{std::move(rows), std::move(out)};
+    struct Old { Candidates rows; std::vector<Exchange> out; std::vector<std::uint8_t> on; };
+    const Old old_all{std::move(rows), std::move(out), std::move(on)};
     const Candidates& old = old_all.rows;
     rows = std::move(next);
     const std::size_t n = grains();
     rec.assign(slots(), Record{});
     out.assign(slots(), Exchange{});
+    on.assign(slots(), 0);
     if (!old_rec.empty()) {
       const std::size_t old_n = old.row.size() - 1;
       for (std::size_t k = 0; k < old_n; ++k) {
         std::uint32_t e = rows.row[k];
         const std::uint32_t end = k < n ? rows.row[k + 1] : e;
         for (std::uint32_t o = old.row[k]; o < old.row[k + 1]; ++o) {
-          if (!old_rec[o].active) continue;
+          if (!old_all.on[o]) continue;
           // One image of a partner at most is within reach (the periodic box is at least
           // three reaches wide), so the partner names the pair; its image code may differ
           // from the old one when a build wrapped one of the two grains back into the box.
@@ -63,6 +66,7 @@ struct ContactTable {
           while (e < end && rows.other[e] < j) ++e;
           if (e < end && rows.other[e] == j) {
             rec[e] = old_rec[o];
+            on[e] = 1;
             out[e] = old_all.out[o];  // until the next evaluation
           } else {
             lost(old_rec[o], static_cast<std::uint32_t>(k), j);
@@ -85,7 +89,7 @@ struct ContactTable {
     std::vector<Moved> moved;
     for (std::size_t k = 0; k < grains(); ++k)
       for (std::uint32_t e = rows.row[k]; e < rows.row[k + 1]; ++e)
-        if (rec[e].active)
+        if (on[e])
           moved.push_back({where[k], grain_partners ? where[rows.other[e]] : rows.other[e], image(e), e});
     std::sort(moved.begin(), moved.end(), [](const Moved& a, const Moved& b) {
       return a.i != b.i ? a.i < b.i : a.j < b.j;
@@ -106,6 +110,7 @@ struct ContactTable {
     rows = std::move(re);
     rec = std::move(rr);
     out = std::move(ro);
+    on.assign(rec.size(), 1);
   }
 
   void build_transpose() {

@@ -35,11 +35,8 @@ struct VelocityVerlet {
   static constexpr int order = 2;
   template <class Sim>
   static void step(Sim& s) {
-    s.kick(0.5 * s.dt);
-    s.drift(s.dt);
-    s.predict_rates(0.5 * s.dt);
-    s.compute_forces();
-    s.kick(0.5 * s.dt);
+    s.kick_drift(s.dt);  // kick(dt/2), drift(dt), predict_rates(dt/2), in one pass
+    s.compute_forces_then_kick(0.5 * s.dt);
   }
 };
 

@@ -7,12 +7,12 @@ namespace dem {
 
 // Eq. (2): velocity of grain 2 relative to grain 1 at the contact point, u_n from 1 to 2.
 // A wall is grain 1 at rest: pass zero v1, w1.
-inline Vec3 contact_velocity(const Vec3& u, const Vec3& v1, const Vec3& v2, const Vec3& w1,
+DEM_HOT Vec3 contact_velocity(const Vec3& u, const Vec3& v1, const Vec3& v2, const Vec3& w1,
                              const Vec3& w2, double R1, double R2) {
   return v2 - v1 + u.cross(R1 * w1 + R2 * w2);
 }
 
-inline Vec3 tangential_part(const Vec3& a, const Vec3& u) { return a - a.dot(u) * u; }
+DEM_HOT Vec3 tangential_part(const Vec3& a, const Vec3& u) { return a - a.dot(u) * u; }
 
 // The rotation that takes unit vector a to unit vector b about a x b, applied to t
 // (Rodrigues' formula with sin and cos read off a x b and a . b: no trigonometry).
@@ -42,7 +42,7 @@ struct TransportedSpring {
   Vec3 overlap;    // xi_t at the end of the step
   Vec3 increment;  // the contact-motion part, seen in the new plane
 };
-inline TransportedSpring transport_spring(const Vec3& xi_t, const Vec3& u_old, const Vec3& u_new,
+DEM_HOT TransportedSpring transport_spring(const Vec3& xi_t, const Vec3& u_old, const Vec3& u_new,
                                           const Vec3& v_c_mid, double dt) {
   const Vec3 m = u_old + u_new;
   const double two_over_m2 = 2.0 / m.squaredNorm();

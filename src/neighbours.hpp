@@ -112,18 +112,30 @@ struct Chain {
   }
 };
 
-// Every pair within reach, O(N^2) per build: for scenes of a few grains (no periodic axes).
+// Every pair within reach, O(N^2) per build: for scenes of a few grains, and the reference the
+// tests hold CellGrid to. Periodic axes: the nearest image (the box is at least three reaches
+// wide, so no other can be in reach).
 struct AllPairs {
   static constexpr bool rebuilds = true;
   static void build(const NeighbourQuery& q, Candidates& out) {
     const Particles& p = q.p;
-    if (q.periodic[0] || q.periodic[1] || q.periodic[2])
-      throw std::logic_error("AllPairs does not handle periodic axes: use CellGrid");
-    detail::build_rows(p.size(), false, out, [&](std::size_t i, auto&& add) {
+    const bool images = q.periodic[0] || q.periodic[1] || q.periodic[2];
+    const Vec3 L = q.box.length();
+    detail::build_rows(p.size(), images, out, [&](std::size_t i, auto&& add) {
       for (std::size_t j = 0; j < p.size(); ++j) {
         if (p.id[j] <= p.id[i]) continue;
+        Vec3 d = p.x[j] - p.x[i];
+        int code = 0;
+        for (int a = 2; a >= 0; --a) {
+          int s = 0;
+          if (q.periodic[a]) {
+            s = -static_cast<int>(std::lround(d[a] / L[a]));
+            d[a] += s * L[a];
+          }
+          code = 3 * code + (s + 1);
+        }
         const double r = p.R[i] + p.R[j] + q.skin;
-        if ((p.x[j] - p.x[i]).squaredNorm() < r * r) add(static_cast<std::uint32_t>(j), no_image);
+        if (d.squaredNorm() < r * r) add(static_cast<std::uint32_t>(j), images ? static_cast<std::uint8_t>(code) : no_image);
       }
     });
   }
@@ -240,18 +252,22 @@ struct CellGrid {
       return d.squaredNorm() < r * r;
     };
     // Each large grain's reach, in cells along each axis; a periodic reach must not wrap onto
-    // the grain's own images (then one pair would be found twice).
+    // the grain's own images (then one pair would be found twice). Checked here, before the
+    // threads start (an exception must not leave a parallel region).
     auto reach_cells = [&](std::size_t k) {
       std::array<int, 3> d;
-      for (int a = 0; a < 3; ++a) {
-        const double r = p.R[k] + g.R_ord + q.skin;
-        d[a] = static_cast<int>(std::ceil(r * g.inv_h[a]));
-        if (q.periodic[a] && 2 * d[a] + 1 > g.n[a])
-          throw std::invalid_argument("a grain of radius " + fmt(p.R[k]) +
-                                      " m reaches around the periodic box along " + std::string(1, "xyz"[a]));
-      }
+      for (int a = 0; a < 3; ++a)
+        d[a] = static_cast<int>(std::ceil((p.R[k] + g.R_ord + q.skin) * g.inv_h[a]));
       return d;
     };
+    for (std::uint32_t k : g.large) {
+      const auto d = reach_cells(k);
+      for (int a = 0; a < 3; ++a)
+        if (q.periodic[a] && 2 * d[a] + 1 > g.n[a])
+          throw std::invalid_argument("a grain of radius " + fmt(p.R[k]) +
+                                      " m reaches around the periodic box along " + std::string(1, "xyz"[a]) +
+                                      ": the box must be wider than 2 (R + R_grains + skin) plus a cell");
+    }
     auto large_pairs = [&](std::size_t i, auto&& add) {  // brute force over the large grains
       for (std::uint32_t L_k : g.large) {
         if (p.id[L_k] <= p.id[i]) continue;

@@ -93,7 +93,6 @@ struct Slot {
   Vec3 u = Vec3::UnitX();  // u_n at the last evaluation, Eq. (1)
   double m_eff = 0, m_t = 0;  // Eqs. (19)-(20), fixed when the contact opens
   [[no_unique_address]] std::conditional_t<Work, double, NoWork> work{};
-  bool active = false;     // the slot holds a contact
 };
 
 template <class Model>
@@ -234,7 +233,7 @@ class Simulator {
     if constexpr (ledger)
       for (const auto* t : {&pairs_, &walls_})
         for (std::size_t e = 0; e < t->slots(); ++e)
-          if (t->rec[e].active) w += t->rec[e].work;
+          if (t->on[e]) w += t->rec[e].work;
     return w;
   }
   double gravity_work() const { return gravity_work_; }
@@ -281,14 +280,55 @@ class Simulator {
       });
     }
   }
-  void compute_forces() {
+  void compute_forces() { compute_forces_then_kick(0.0); }
+
+  // Fused primitives: the same arithmetic in fewer passes over the grains' arrays (which do
+  // not fit in cache on a dense scene). kick_drift(h) is kick(h/2), drift(h),
+  // predict_rates(h/2); compute_forces_then_kick(h) is compute_forces(), kick(h). With the
+  // energy ledger on they are just that sequence (the ledger books each kick).
+  void kick_drift(double h) {
+    if constexpr (ledger) {
+      kick(0.5 * h);
+      drift(h);
+      predict_rates(0.5 * h);
+    } else {
+      Particles& p = particles;
+      const long n = static_cast<long>(p.size());
+      const double hk = 0.5 * h;
+      auto body = [&](long k) {
+        const double a = hk * p.inv_m[k];
+        p.v[k] += a * p.f[k];
+        if constexpr (rotation) p.w[k] += (hk * p.inv_I[k]) * p.t[k];
+        p.x[k] += h * p.v[k];
+        if constexpr (needs_rate) {
+          p.v_rate[k] = p.v[k] + a * p.f[k];
+          if constexpr (rotation) p.w_rate[k] = p.w[k] + (hk * p.inv_I[k]) * p.t[k];
+        }
+        return (p.x[k] - p.x_build[k]).squaredNorm();
+      };
+      double worst = 0;
+      if (n > parallel_grains) {
+#pragma omp parallel for schedule(static) reduction(max : worst)
+        for (long k = 0; k < n; ++k) worst = std::max(worst, body(k));
+      } else {
+        for (long k = 0; k < n; ++k) worst = std::max(worst, body(k));
+      }
+      moved2_ = worst;
+    }
+  }
+  void compute_forces_then_kick(double h) {
     closed_pairs_.clear();
     closed_walls_.clear();
     pair_view_ok_ = wall_view_ok_ = false;
     if (needs_build()) build();
     evaluate_slots<false>(pairs_, closed_pairs_);
     if constexpr (Scene::walls) evaluate_slots<true>(walls_, closed_walls_);
-    gather();
+    if constexpr (ledger) {
+      gather(0.0);
+      if (h != 0.0) kick(h);
+    } else {
+      gather(h);
+    }
   }
 
  private:
@@ -392,19 +432,32 @@ class Simulator {
     if constexpr (rotation) return particles.R[k] * particles.R[k] * particles.inv_I[k]; else return 0.0;
   }
 
+  // The grains' arrays as raw pointers, taken once per loop: held in registers, they are not
+  // reloaded after every store (Eigen's vector stores may alias anything, a std::vector's own
+  // pointer included).
+  struct Hot {
+    const Vec3 *x, *v, *w, *vr, *wr;
+    const double *R, *m, *inv_m, *inv_I;
+  };
+  Hot hot() const {
+    const Particles& p = particles;
+    return {p.x.data(), p.v.data(), rotation ? p.w.data() : nullptr,
+            needs_rate ? p.v_rate.data() : p.v.data(), needs_rate && rotation ? p.w_rate.data() : nullptr,
+            p.R.data(), p.m.data(), p.inv_m.data(), p.inv_I.data()};
+  }
+
   // The heart of the contact loop, shared by grain-grain and grain-wall contacts: given u_n
   // and xi_n, evaluate the model on the slot's state and return f, the force on grain j
   // (Eq. 7). Grain 1 of the paper is i, grain 2 is j; for a wall, grain 1 is the wall (at
   // rest, no radius) and grain 2 is i.
   template <bool Wall>
-  [[gnu::always_inline]] Vec3 evaluate(const Params& prm, SlotState& c, const Vec3& u, double xi_n,
-                                       std::size_t i, std::size_t j) const {
-    const Particles& p = particles;
+  DEM_HOT Vec3 evaluate(const Hot& p, const Params& prm, SlotState& c, const Vec3& u, double xi_n,
+                        std::size_t i, std::size_t j) const {
     const std::size_t b = Wall ? i : j;  // grain 2
     NormalGeometry ng{xi_n, 0.0, c.m_eff};
     if constexpr (needs_rate) {
-      Vec3 dv = vr(b);
-      if constexpr (!Wall) dv -= vr(i);
+      Vec3 dv = p.vr[b];
+      if constexpr (!Wall) dv -= p.vr[i];
       ng.rate = -dv.dot(u);  // Eq. (5)
     }
     const double phi = Model::normal_force(prm, c.normal, ng);
@@ -423,11 +476,11 @@ class Simulator {
       const TransportedSpring s = transport_spring(c.tangential.overlap, c.u, u, vc, spring_dt_);
       TangentialGeometry tg{s.overlap, s.increment, Vec3::Zero(), c.m_t};
       if constexpr (needs_rate) {  // Eq. (6), with the predicted velocities
-        Vec3 vcr = vr(b), armr = Vec3::Zero();
-        if constexpr (rotation) armr = p.R[b] * wr(b);
+        Vec3 vcr = p.vr[b], armr = Vec3::Zero();
+        if constexpr (rotation) armr = p.R[b] * p.wr[b];
         if constexpr (!Wall) {
-          vcr -= vr(i);
-          if constexpr (rotation) armr += p.R[i] * wr(i);
+          vcr -= p.vr[i];
+          if constexpr (rotation) armr += p.R[i] * p.wr[i];
         }
         if constexpr (rotation) vcr += u.cross(armr);
         tg.rate = -tangential_part(vcr, u);
@@ -492,18 +545,33 @@ class Simulator {
   // The slot loop, for grain pairs or grain-wall pairs: overlap, evaluate in place, exchange.
   template <bool Wall>
   void evaluate_slots(Table& T, std::vector<Record>& closed) {
-    const Particles& p = particles;
     const long n = static_cast<long>(T.grains());
     std::array<Vec3, 27> shift;  // the periodic images, looked up per slot
     for (std::uint8_t k = 0; k < 27; ++k) shift[k] = image_shift(k, box.length());
     // The first slot (lowest index) where grains go through each other, times 2, plus 1 when
     // it is because the normal turned: a deterministic choice for the error message.
     std::uint64_t bad = std::numeric_limits<std::uint64_t>::max();
+    const Hot p = hot();
+    const std::uint32_t* row_start = T.rows.row.data();
+    const std::uint32_t* other = T.rows.other.data();
+    const std::uint8_t* image = T.rows.image.data();
+    SlotState* rec = T.rec.data();
+    std::uint8_t* on = T.on.data();
+    Exchange* out = T.out.data();
+    Vec3* own_force = nullptr;
+    Vec3* own_arm_of = nullptr;
+    if constexpr (!Wall) {
+      own_force_.resize(n);
+      if constexpr (rotation && tangential) own_arm_.resize(n);
+      own_force = own_force_.data();
+      own_arm_of = own_arm_.data();
+    }
+    const Params& prm = Wall ? wall_params : params;
     auto row = [&](long i, std::vector<Record>& mine, std::uint64_t& worst) {
       Vec3 own_f = Vec3::Zero(), own_arm = Vec3::Zero();
-      for (std::uint32_t e = T.rows.row[i]; e < T.rows.row[i + 1]; ++e) {
-        const std::uint32_t j = T.rows.other[e];
-        SlotState& c = T.rec[e];
+      for (std::uint32_t e = row_start[i]; e < row_start[i + 1]; ++e) {
+        const std::uint32_t j = other[e];
+        SlotState& c = rec[e];
         double xi_n, r_min;
         Vec3 u;
         if constexpr (Wall) {
@@ -513,7 +581,7 @@ class Simulator {
           r_min = p.R[i];
         } else {
           Vec3 d = p.x[j] - p.x[i];
-          if constexpr (any_periodic) d += shift[T.rows.image[e]];
+          if constexpr (any_periodic) d += shift[image[e]];
           const double reach = p.R[i] + p.R[j], r2 = d.squaredNorm();
           xi_n = 0.0;
           if (r2 < reach * reach) {
@@ -524,9 +592,9 @@ class Simulator {
           r_min = std::min(p.R[i], p.R[j]);
         }
         if (xi_n > 0.0) {
-          if (!c.active) {
+          if (!on[e]) {
             c = SlotState{};
-            c.active = true;
+            on[e] = 1;
             c.u = u;
             if constexpr (!Wall) {
               c.m_eff = 1.0 / (p.inv_m[i] + p.inv_m[j]);
@@ -537,29 +605,25 @@ class Simulator {
             }
           }
           const bool jumped = c.u.dot(u) < std::sqrt(0.5);
-          const Vec3 f = evaluate<Wall>(Wall ? wall_params : params, c, u, xi_n, i, j);
-          T.out[e].f = f;
-          if constexpr (rotation && tangential) T.out[e].arm = -u.cross(f);
+          const Vec3 f = evaluate<Wall>(p, prm, c, u, xi_n, i, j);
+          out[e].f = f;
+          if constexpr (rotation && tangential) out[e].arm = -u.cross(f);
           if constexpr (!Wall) {  // the row's own grain gathers here (see gather)
             own_f -= f;
-            if constexpr (rotation && tangential) own_arm += T.out[e].arm;
+            if constexpr (rotation && tangential) own_arm += out[e].arm;
           }
           if (xi_n > 0.5 * r_min || jumped) worst = std::min(worst, 2 * std::uint64_t(e) + jumped);
-        } else if (c.active) {
+        } else if (on[e]) {
           close<Wall>(c, static_cast<std::uint32_t>(i), j, mine);
-          c.active = false;
-          T.out[e] = Exchange{};
+          on[e] = 0;
+          out[e] = Exchange{};
         }
       }
       if constexpr (!Wall) {
-        own_force_[i] = own_f;
-        if constexpr (rotation && tangential) own_arm_[i] = own_arm;
+        own_force[i] = own_f;
+        if constexpr (rotation && tangential) own_arm_of[i] = own_arm;
       }
     };
-    if constexpr (!Wall) {
-      own_force_.resize(n);
-      if constexpr (rotation && tangential) own_arm_.resize(n);
-    }
 #ifdef _OPENMP
     const int nt = static_cast<long>(T.slots()) > parallel_slots ? omp_get_max_threads() : 1;
 #else
@@ -606,7 +670,7 @@ class Simulator {
   // Newton's third law and the torques of Eq. (17): each grain gathers, in a fixed order,
   // gravity, -f of its own row's slots (summed by the slot loop, in row order), +f of its
   // column's, +f of its walls'.
-  void gather() {
+  void gather(double kick_h) {
     Particles& p = particles;
     const long n = static_cast<long>(p.size());
     const Table& P = pairs_;
@@ -628,6 +692,10 @@ class Simulator {
         }
       p.f[k] = F;
       if constexpr (rotation) p.t[k] = p.R[k] * arm;
+      if (kick_h != 0.0) {  // as kick(h), fused
+        p.v[k] += (kick_h * p.inv_m[k]) * p.f[k];
+        if constexpr (rotation) p.w[k] += (kick_h * p.inv_I[k]) * p.t[k];
+      }
     });
   }
 
@@ -642,7 +710,7 @@ class Simulator {
     for (std::size_t i = 0; i < pairs_.grains(); ++i)
       for (std::uint32_t e = pairs_.rows.row[i]; e < pairs_.rows.row[i + 1]; ++e) {
         SlotState& c = pairs_.rec[e];
-        if (!c.active) continue;
+        if (!pairs_.on[e]) continue;
         const std::uint32_t j = pairs_.rows.other[e];
         const Vec3 vc = contact_velocity(c.u, mean_v(i), mean_v(j), mean_w(i), mean_w(j), p.R[i], p.R[j]);
         c.work -= h * pairs_.out[e].f.dot(vc);
@@ -651,7 +719,7 @@ class Simulator {
       for (std::size_t i = 0; i < walls_.grains(); ++i)
         for (std::uint32_t e = walls_.rows.row[i]; e < walls_.rows.row[i + 1]; ++e) {
           SlotState& c = walls_.rec[e];
-          if (!c.active) continue;
+          if (!walls_.on[e]) continue;
           const Vec3 vc = contact_velocity(c.u, Vec3::Zero(), mean_v(i), Vec3::Zero(), mean_w(i), 0.0, p.R[i]);
           c.work -= h * walls_.out[e].f.dot(vc);
         }
@@ -662,7 +730,7 @@ class Simulator {
 
   static std::size_t count_active(const Table& T) {
     std::size_t n = 0;
-    for (const SlotState& c : T.rec) n += c.active;
+    for (std::uint8_t o : T.on) n += o;
     return n;
   }
   template <bool Wall>
@@ -672,7 +740,7 @@ class Simulator {
       v.clear();
       for (std::uint32_t i = 0; i < T.grains(); ++i)
         for (std::uint32_t e = T.rows.row[i]; e < T.rows.row[i + 1]; ++e)
-          if (T.rec[e].active) v.push_back(record_of<Wall>(T, i, e));
+          if (T.on[e]) v.push_back(record_of<Wall>(T, i, e));
       ok = true;
     }
     return v;

@@ -1,0 +1,217 @@
+// Dense 3D scenes: the neighbour grid, periodic images, re-sorting and threads.
+//
+// The reference is the brute-force AllPairs policy (every pair, nearest periodic image). On a
+// random polydisperse periodic packing with a few large grains, jostled so that the lists are
+// rebuilt many times, CellGrid must find exactly the contacts AllPairs finds, step by step,
+// and carry exactly the same histories; without re-sorting the two runs must be bitwise the
+// same (the active contacts are the same slots in the same order, and inactive slots add
+// nothing). Re-sorting the grains in memory changes only the order of the sums: the same
+// contacts, histories equal to round-off, trajectories that stay within a bound we measure.
+#define BOOST_TEST_MODULE dense
+#include <boost/test/unit_test.hpp>
+
+#include <omp.h>
+
+#include <map>
+#include <random>
+#include <set>
+
+#include "models/pournin.hpp"
+#include "models/viscoelastic.hpp"
+#include "models/walton.hpp"
+#include "src/simulator.hpp"
+
+using namespace dem;
+
+namespace {
+
+template <class N>
+struct Periodic : SceneTraits {
+  static constexpr bool gravity = true, walls = true;
+  static constexpr std::array<bool, 3> periodic{true, true, false};
+  using Neighbours = N;
+};
+template <class N>
+struct Walled : SceneTraits {  // a box of five walls
+  static constexpr bool gravity = true, walls = true;
+  using Neighbours = N;
+};
+
+// n grains of radius R0 (1 +- 0.05) in an L x L box over a floor (periodic sideways, or
+// walled), on a simple cubic lattice of spacing 2 R0 (10 x 10 per layer), jittered: about half
+// the lattice neighbours overlap, by up to a tenth of R0. Random velocities (0.5 m/s) and
+// spins; `large` grains of radius 3 R0 above them; gravity.
+template <class Sim>
+void fill(Sim& sim, int n, int large, std::uint32_t seed) {
+  std::mt19937 rng(seed);
+  std::uniform_real_distribution<double> u01(0.0, 1.0), sym(-1.0, 1.0);
+  const double R0 = 1e-3, L = 20 * R0, a = L / 10;
+  sim.box.lo = Vec3(0, 0, 0);
+  sim.box.hi = Vec3(L, L, 1.0);
+  sim.gravity = Vec3(0, 0, -9.81);
+  sim.walls.push_back(Wall{Vec3::Zero(), Vec3::UnitZ(), L});
+  if (!Sim::any_periodic) {
+    sim.walls.push_back(Wall{Vec3::Zero(), Vec3::UnitX(), L});
+    sim.walls.push_back(Wall{Vec3::Zero(), Vec3::UnitY(), L});
+    sim.walls.push_back(Wall{Vec3(L, L, 0), -Vec3::UnitX(), L});
+    sim.walls.push_back(Wall{Vec3(L, L, 0), -Vec3::UnitY(), L});
+  }
+  auto add = [&](const Vec3& x, double R) {
+    const double m = 2500 * 4.0 / 3.0 * pi * R * R * R;
+    sim.particles.add(x, R, m, 0.5 * Vec3(sym(rng), sym(rng), sym(rng)), 50 * Vec3(sym(rng), sym(rng), sym(rng)));
+  };
+  for (int k = 0; k < n; ++k) {
+    const int ix = k % 10, iy = k / 10 % 10, iz = k / 100;
+    const Vec3 jitter = 0.01 * R0 * Vec3(sym(rng), sym(rng), sym(rng));
+    add(Vec3((ix + 0.5) * a, (iy + 0.5) * a, 1.05 * R0 + iz * a) + jitter, R0 * (1 + 0.05 * sym(rng)));
+  }
+  const double top = 1.05 * R0 + (n / 100 + 1) * a;
+  for (int k = 0; k < large; ++k)
+    add(Vec3(3 * R0 + (L - 6 * R0) * u01(rng), 3 * R0 + (L - 6 * R0) * u01(rng), top + 3 * R0 + 6.5 * R0 * k), 3 * R0);
+}
+
+ContactSpec spec() {
+  ContactSpec s;
+  s.e_n = 0.8; s.e_t = 0.7; s.t_c = 1e-4; s.mu = 0.4; s.alpha = 0.5; s.alpha_t = 0.4;
+  return s;
+}
+
+// A contact seen from outside: the pair of ids and its state.
+struct Seen {
+  Vec3 spring, u;
+  double overlap;
+};
+template <class Sim>
+std::map<std::pair<std::uint32_t, std::uint32_t>, Seen> contacts_by_id(const Sim& sim) {
+  std::map<std::pair<std::uint32_t, std::uint32_t>, Seen> m;
+  const auto& id = sim.particles.id;
+  for (const auto& c : sim.pair_contacts()) {
+    const auto a = id[c.i], b = id[c.j];
+    BOOST_REQUIRE_LT(a, b);  // rows are owned by the smaller id
+    m[{a, b}] = Seen{c.tangential.overlap, c.u, c.overlap};
+  }
+  return m;
+}
+
+// Positions compared modulo the period (a grain may have been wrapped back into the box by one
+// run's neighbour build and not yet by the other's).
+template <class Sim>
+double distance(const Sim& sim, const Vec3& a, const Vec3& b) {
+  Vec3 d = a - b;
+  for (int k = 0; k < 3; ++k)
+    if (Sim::periodic[k]) d[k] -= sim.box.length()[k] * std::round(d[k] / sim.box.length()[k]);
+  return d.norm();
+}
+
+template <class Model, template <class> class Scene>
+void same_contacts_as_all_pairs(long resort_every, double spring_tol, double x_tol) {
+  Simulator<Model, Scene<CellGrid>> grid(Model::Params::calibrate(spec()), 1e-6);
+  Simulator<Model, Scene<AllPairs>> brute(Model::Params::calibrate(spec()), 1e-6);
+  fill(grid, 600, 3, 7);
+  fill(brute, 600, 3, 7);
+  grid.skin = 0.05e-3;
+  brute.skin = 0.0;  // rebuilt every step: candidates are exactly the overlapping pairs
+  grid.resort_every = resort_every;
+  std::size_t compared = 0, max_contacts = 0;
+  double worst_spring = 0, worst_x = 0;
+  for (int step = 0; step < 1000; ++step) {
+    grid.step();
+    brute.step();
+    const auto a = contacts_by_id(grid), b = contacts_by_id(brute);
+    BOOST_REQUIRE_EQUAL(a.size(), b.size());
+    for (const auto& [key, s] : a) {
+      const auto it = b.find(key);
+      BOOST_REQUIRE(it != b.end());
+      worst_spring = std::max(worst_spring, (s.spring - it->second.spring).norm());
+      ++compared;
+    }
+    max_contacts = std::max(max_contacts, a.size());
+  }
+  for (std::size_t k = 0; k < grid.particles.size(); ++k)
+    worst_x = std::max(worst_x, distance(grid, grid.particles.x[k], brute.particles.x[brute.index_of(grid.particles.id[k])]));
+  BOOST_TEST_MESSAGE(Model::name << (Simulator<Model, Scene<CellGrid>>::any_periodic ? " periodic" : " walled")
+                                 << ", resort every " << resort_every << ": " << grid.neighbour_builds()
+                                 << " grid builds, up to " << max_contacts << " contacts, " << compared
+                                 << " compared; largest spring difference " << worst_spring
+                                 << " m, largest position difference " << worst_x << " m");
+  BOOST_CHECK_GT(grid.neighbour_builds(), 5);  // the lists were rebuilt, histories moved
+  BOOST_CHECK_GT(compared, 40000u);
+  BOOST_CHECK_LE(worst_spring, spring_tol);
+  BOOST_CHECK_LE(worst_x, x_tol);
+}
+
+}  // namespace
+
+// Walls, no periodic wrap: the active contacts are the same slots in the same order, so the
+// runs are bitwise the same.
+BOOST_AUTO_TEST_CASE(grid_finds_the_contacts_of_all_pairs) {
+  same_contacts_as_all_pairs<Walton, Walled>(0, 0.0, 0.0);
+  same_contacts_as_all_pairs<Pournin, Walled>(0, 0.0, 0.0);
+}
+
+// Periodic: positions are wrapped back into the box at each run's own builds, and
+// (x_j - L) + L - x_i differs from x_j - x_i by round-off; re-sorting changes the order of the
+// force sums. Both are round-off, 1e-16 of the quantities per step, growing through the
+// contact network over 1000 steps (10 t_c): we see up to 3e-16 m on springs of ~1e-6 m and
+// 6e-16 m on positions (printed). 1e-13 m and 1e-12 m leave two to three orders of margin and
+// still catch any real history mix-up (a spring lost or swapped differs by >= 1e-9 m).
+BOOST_AUTO_TEST_CASE(periodic_grid_and_resorting_change_only_round_off) {
+  same_contacts_as_all_pairs<Walton, Periodic>(0, 1e-13, 1e-12);
+  same_contacts_as_all_pairs<Viscoelastic, Periodic>(2, 1e-13, 1e-12);
+  same_contacts_as_all_pairs<Pournin, Periodic>(1, 1e-13, 1e-12);
+}
+
+// A contact across the periodic boundary behaves as one inside the box: two grains that meet
+// across x = L collide exactly as the same two grains meeting in the middle of the box.
+struct Gas : SceneTraits {
+  static constexpr std::array<bool, 3> periodic{true, true, true};
+  using Neighbours = CellGrid;
+};
+BOOST_AUTO_TEST_CASE(collision_across_the_periodic_boundary) {
+  auto run = [](double x0) {
+    Simulator<Viscoelastic, Gas> sim(Viscoelastic::Params::calibrate(spec()), 1e-6);
+    const double R = 1e-3, L = 0.02;
+    sim.box.hi = Vec3(L, L, L);
+    const double m = 1e-5;
+    auto wrap = [&](double x) { return x - L * std::floor(x / L); };
+    sim.particles.add(Vec3(wrap(x0 - 1.2 * R), 0.5 * L, 0.5 * L), R, m, Vec3(0.1, 0.01, 0), Vec3(0, 0, 10));
+    sim.particles.add(Vec3(wrap(x0 + 1.2 * R), 0.5 * L + 0.3 * R, 0.5 * L), R, m, Vec3(-0.1, 0, 0));
+    for (int k = 0; k < 4000; ++k) sim.step();
+    return std::pair{sim.particles.v, sim.particles.w};
+  };
+  const auto inside = run(0.01), across = run(0.0);
+  for (int k = 0; k < 2; ++k) {
+    // Round-off only: the same relative positions, at other absolute positions (1e-18 m at
+    // x ~ 1e-2 m, on overlaps of 1e-5 m: 1e-13 of the force, over the ~100 steps of contact).
+    BOOST_CHECK_SMALL((inside.first[k] - across.first[k]).norm(), 1e-12);
+    BOOST_CHECK_SMALL((inside.second[k] - across.second[k]).norm(), 1e-9);
+  }
+  BOOST_CHECK_GT((inside.first[0] - Vec3(0.1, 0.01, 0)).norm(), 0.05);  // they did collide
+}
+
+// Bitwise the same on one and two threads, with the grid, periodic images, walls and
+// re-sorting (the loops' blocks change with the thread count; no sum crosses a block).
+template <class Model>
+std::vector<Vec3> threaded_run(int threads) {
+  omp_set_num_threads(threads);
+  Simulator<Model, Periodic<CellGrid>> sim(Model::Params::calibrate(spec()), 1e-6);
+  fill(sim, 5000, 4, 11);  // over the threading thresholds (4096 slots, 4096 grains)
+  sim.skin = 0.5e-3;
+  sim.resort_every = 3;
+  for (int k = 0; k < 150; ++k) sim.step();
+  BOOST_REQUIRE_GT(sim.pair_slots(), 4096u);
+  std::vector<Vec3> out(2 * sim.particles.size());
+  for (std::size_t k = 0; k < sim.particles.size(); ++k) {
+    out[sim.particles.id[k]] = sim.particles.x[k];
+    out[sim.particles.size() + sim.particles.id[k]] = sim.particles.w[k];
+  }
+  return out;
+}
+
+using Models = std::tuple<Viscoelastic, Walton, Pournin>;
+BOOST_AUTO_TEST_CASE_TEMPLATE(bitwise_same_for_one_and_two_threads, Model, Models) {
+  const auto one = threaded_run<Model>(1), two = threaded_run<Model>(2);
+  std::size_t differ = 0;
+  for (std::size_t k = 0; k < one.size(); ++k) differ += one[k] != two[k];
+  BOOST_CHECK_EQUAL(differ, 0u);
+}
