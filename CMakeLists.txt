@@ -48,7 +48,8 @@ set(DEM_CASES
   collision
   column
   bead_on_plane
-  benchmark)
+  benchmark
+  deposition)
 
 foreach(model ${DEM_MODELS})
   string(REPLACE ":" ";" parts ${model})
