@@ -65,3 +65,15 @@ endforeach()
 
 enable_testing()
 add_subdirectory(tests)
+
+# LAMMPS adapter (src/lammps, issue 11): build/bin/lmp-dem and its tests, only when Debian's
+# liblammps-dev (with its MPI) and fmt are installed. Nothing else needs them.
+find_package(LAMMPS CONFIG QUIET)
+find_package(fmt QUIET)
+if(LAMMPS_FOUND AND fmt_FOUND)
+  message(STATUS "LAMMPS ${LAMMPS_VERSION} found: building lmp-dem")
+  add_subdirectory(src/lammps)
+  add_subdirectory(tests/lammps)
+else()
+  message(STATUS "liblammps-dev not found: lmp-dem is not built")
+endif()

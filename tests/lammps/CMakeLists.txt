@@ -1,0 +1,1 @@
+# LAMMPS adapter tests (see README)
