@@ -72,6 +72,21 @@ Vec3 evaluate(const typename Model::Params& p, ContactRecord<Model>& c, const Ve
   return phi * u + ft;
 }
 
+// LAMMPS recomputes the forces when a run is set up, also between two `run` commands of one
+// deck, at the positions of the last step. A model evaluated again there would see the same
+// overlap up to round-off (a periodic image shifted by a box length, a projection of a projected
+// spring), and a path-dependent law such as the paper's model takes a change of one ulp for a
+// reversal and leaves its unloading line. If the geometry is that of the last evaluation, the
+// force is that force: `run 300` and `run 100` three times then give the same result.
+template <class Model>
+bool same_geometry(const ContactRecord<Model>& c, const Vec3& u, double overlap, double length) {
+  return std::abs(overlap - c.overlap) <= 1e-12 * length && (u - c.u).norm() <= 1e-12;
+}
+template <class Model>
+Vec3 last_force(const ContactRecord<Model>& c) {
+  return c.normal_force * c.u + c.tangential_force;
+}
+
 // The overlap is gone: bring the normal law to zero overlap (its path and ledger end at the
 // origin) and drop what the spring still held, as Simulator::close does. `rate` is dxi_n/dt
 // now, along the last normal (rate models only).

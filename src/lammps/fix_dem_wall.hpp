@@ -97,7 +97,8 @@ class FixDemWall : public LAMMPS_NS::Fix, public ContactSource {
           }
           continue;
         }
-        if (!alive(i, w)) {
+        const bool known = alive(i, w);
+        if (!known) {
           c = Record{};
           c.id1 = 0;
           c.id2 = atom->tag[i];
@@ -108,8 +109,10 @@ class FixDemWall : public LAMMPS_NS::Fix, public ContactSource {
           error->one(DEM_FLERR, "fix " + style_name() + ": grain " + std::to_string(c.id2) + " overlaps the wall by " +
                                     dem::fmt(overlap) + ": it goes through (contact too soft for this impact: shorter t_c, lower speed or smaller timestep)");
         const double m = rmass[i];
-        const Vec3 fg = evaluate<Model>(params_, c, u, overlap, m, tangential_mass(m, 0.0, 2.5 / m),
-                                        wall, Side{vec(v[i]), vec(omega[i]), radius[i]}, dt);
+        const Vec3 fg = update->setupflag && known && same_geometry(c, u, overlap, radius[i])
+                            ? last_force(c)  // a run set up where the last one ended (contact.hpp)
+                            : evaluate<Model>(params_, c, u, overlap, m, tangential_mass(m, 0.0, 2.5 / m), wall,
+                                              Side{vec(v[i]), vec(omega[i]), radius[i]}, dt);
         const Vec3 t = -radius[i] * u.cross(fg);
         for (int q = 0; q < 3; ++q) { f[i][q] += fg[q]; torque[i][q] += t[q]; }
       }

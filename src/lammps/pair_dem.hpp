@@ -175,7 +175,8 @@ class PairDem : public LAMMPS_NS::Pair, public ContactSource {
         const double r = std::sqrt(rsq);
         const Vec3 u = (i_first ? d : Vec3(-d)) / r;  // Eq. (1), from grain 1 to grain 2
         const double overlap = reach - r;
-        if (k < 0) {
+        const bool known = k >= 0;
+        if (!known) {
           k = int(H.contacts.size());
           Record& c = H.contacts.emplace_back();
           c.id1 = tag[a];
@@ -184,11 +185,15 @@ class PairDem : public LAMMPS_NS::Pair, public ContactSource {
         }
         Record& c = H.contacts[k];
         if (too_deep(c, u, overlap, std::min(radius[i], radius[j]))) through(c, overlap);
-        const double m_eff = effective_mass(rmass[a], rmass[b]);
-        const double m_t = tangential_mass(m_eff, 2.5 / rmass[a], 2.5 / rmass[b]);  // R^2/I = 5/(2m)
-        const Vec3 fb = evaluate<Model>(p, c, u, overlap, m_eff, m_t,
-                                        Side{vec(v[a]), vec(omega[a]), radius[a]},
-                                        Side{vec(v[b]), vec(omega[b]), radius[b]}, dt);
+        Vec3 fb;
+        if (update->setupflag && known && same_geometry(c, u, overlap, reach)) {
+          fb = last_force(c);  // a run set up where the last one ended (contact.hpp)
+        } else {
+          const double m_eff = effective_mass(rmass[a], rmass[b]);
+          const double m_t = tangential_mass(m_eff, 2.5 / rmass[a], 2.5 / rmass[b]);  // R^2/I = 5/(2m)
+          fb = evaluate<Model>(p, c, u, overlap, m_eff, m_t, Side{vec(v[a]), vec(omega[a]), radius[a]},
+                               Side{vec(v[b]), vec(omega[b]), radius[b]}, dt);
+        }
         const Vec3 arm = -u.cross(fb);  // Eq. (17): I w' = -R u_n ^ f, both grains
         if (newton || b < nlocal) { add(f[b], fb); add(torque[b], radius[b] * arm); }
         if (newton || a < nlocal) { add(f[a], -fb); add(torque[a], radius[a] * arm); }

@@ -101,4 +101,21 @@ for model in ["pournin", "viscoelastic", "walton"]:
         worst = max(worst, abs(a - b) / abs(a))
     L.check(worst <= 1e-9, "%s bed: dissipated %.9e J (normal %.4e, tangential %.4e) on 1 rank; work in and dissipated equal on 2 ranks to %.1e (<= 1e-9)"
             % (model, t1[-1]["c_energy[11]"], t1[-1]["c_energy[6]"], t1[-1]["c_energy[10]"], worst))
+
+# A deck may split a run: each `run` sets up again and LAMMPS recomputes the forces where the last
+# run ended. The paper's model takes a one-ulp change of a spring for a reversal, so the styles
+# re-apply the last force there instead (src/lammps/contact.hpp). 3 x 100 steps = 300 steps:
+for model in ["pournin", "viscoelastic"]:
+    res = []
+    for split in (False, True):
+        wd = os.path.join(root, "%s_split%d" % (model, split))
+        os.makedirs(wd, exist_ok=True)
+        L.data_file(atoms, box, os.path.join(wd, "bed.data"))
+        text = deck(model, 1).replace("run %d" % steps, "run 100\nrun 100\nrun 100" if split else "run 300")
+        text = text.replace("thermo %d" % every, "thermo 100")
+        L.run_lammps(bindir, "\n".join(l for l in text.splitlines() if not l.startswith("dump")), wd, 1)
+        res.append([r for r in L.read_thermo(os.path.join(wd, "screen.txt")) if r["Step"] == 300][-1])
+    worst = max(abs(res[0][k] - res[1][k]) / max(abs(res[0][k]), 1e-300) for k in res[0] if k != "Step")
+    L.check(res[0]["c_energy[1]"] == res[1]["c_energy[1]"] and worst <= 1e-12,
+            "%s bed: run 100 three times = run 300 (%d contacts, energies to %.1e <= 1e-12)" % (model, res[0]["c_energy[1]"], worst))
 print("all bed checks passed")
