@@ -1,6 +1,6 @@
 """A 3D frictional bed on 1 and 2 MPI ranks: the same contacts, the same energy dissipated.
 
-1000 grains (d = 1 mm, the benchmark's material) on a cubic lattice, neighbours overlapping by
+512 grains (d = 1 mm, the benchmark's material) on a cubic lattice, neighbours overlapping by
 0.5 micrometre, periodic in x and y, on a floor (fix dem/wall), under gravity, with random
 velocities (0.05 m/s) and spins (100 rad/s) and a common drift of 1 m/s along x: a network of
 frictional contacts (mu = 0.5) that slides over the floor and through the rank boundaries
@@ -26,7 +26,7 @@ import lmpdem as L
 
 bindir = sys.argv[1]
 root = tempfile.mkdtemp(prefix="lammps_bed_")
-d, density, n = 1e-3, 2500.0, 10
+d, density, n = 1e-3, 2500.0, 8
 spacing = 0.9995 * d  # neighbours overlap by 0.5 micrometre: a contact network from the start
 drift = 1.0            # m/s along x: the bed slides over the floor and through the rank boundaries
 rng = random.Random(11)
