@@ -65,9 +65,22 @@ class FixDemHistory : public LAMMPS_NS::Fix {
   int* slots_of(int i) { return slots_.data() + first_[i]; }
   bool ready() const { return ready_; }
 
+  // A record for a new contact; records of ended contacts are reused, so a bed that goes
+  // thousands of steps without a rebuild while contacts open and close does not grow them.
+  int new_record() {
+    if (!free_.empty()) {
+      const int k = free_.back();
+      free_.pop_back();
+      contacts[k] = Record{};
+      return k;
+    }
+    contacts.emplace_back();
+    return int(contacts.size()) - 1;
+  }
   // Called by the pair when a contact ends: its ledger goes to grain 2 (local index, possibly a
-  // ghost with newton on).
+  // ghost with newton on), its record is free.
   void book_closed(int local2, const Record& c) { closed_[local2].add(c); }
+  void release(int k) { free_.push_back(k); }
   const ClosedLedger& closed(int i) const { return closed_[i]; }
 
   // Collective: ledgers booked on ghost copies go to their owners (only while the ghosts are
@@ -117,6 +130,7 @@ class FixDemHistory : public LAMMPS_NS::Fix {
     nlocal_neigh_ = nlocal;
     nall_neigh_ = nall;
     contacts.clear();
+    free_.clear();
     slots_.clear();
     first_.assign(nlocal, 0);
     const LAMMPS_NS::tagint* tag = atom->tag;
@@ -225,7 +239,7 @@ class FixDemHistory : public LAMMPS_NS::Fix {
   enum class Mode { records, ledgers };
 
   LAMMPS_NS::NeighList* list_ = nullptr;
-  std::vector<int> slots_, first_;
+  std::vector<int> slots_, first_, free_;
   std::vector<Stored> store_;          // the chains
   std::vector<int> head_, count_;      // per atom (owned + ghost)
   std::vector<ClosedLedger> closed_;   // per atom

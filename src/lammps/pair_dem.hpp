@@ -168,6 +168,7 @@ class PairDem : public LAMMPS_NS::Pair, public ContactSource {
             Record& c = H.contacts[k];
             close<Model>(p, c, -(vec(v[b]) - vec(v[a])).dot(c.u));
             if (newton || b < nlocal) H.book_closed(b, c);  // newton off: b's owner books it
+            H.release(k);
             k = -1;
           }
           continue;
@@ -177,8 +178,8 @@ class PairDem : public LAMMPS_NS::Pair, public ContactSource {
         const double overlap = reach - r;
         const bool known = k >= 0;
         if (!known) {
-          k = int(H.contacts.size());
-          Record& c = H.contacts.emplace_back();
+          k = H.new_record();
+          Record& c = H.contacts[k];
           c.id1 = tag[a];
           c.id2 = tag[b];
           c.u = u;
