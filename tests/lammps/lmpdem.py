@@ -3,8 +3,10 @@ binaries, read LAMMPS dump files, and measure a collision as cases/collision/col
 import json
 import math
 import os
+import shutil
 import subprocess
 import sys
+import tempfile
 
 MPIRUN = ["mpirun", "--allow-run-as-root", "--oversubscribe"]
 
@@ -31,12 +33,19 @@ def run_lammps(bindir, deck_text, workdir, ranks=1, expect_ok=True):
         cmd = MPIRUN + ["-np", str(ranks)] + cmd
     env = dict(os.environ, OMP_NUM_THREADS="1")
     # Open MPI on one machine: shared memory only, and no search for a cluster launcher when
-    # started without mpirun (saves ~0.5 s a run here; a cluster sets its own).
+    # started without mpirun (saves ~0.5 s a run here; a cluster sets its own). Isolated
+    # singletons all use job family 0, so each run gets its own session directory: two tests
+    # running at once would otherwise remove it under each other's feet.
     env.setdefault("OMPI_MCA_pml", "ob1")
     env.setdefault("OMPI_MCA_btl", "self,vader")
     if ranks == 1:
         env.setdefault("OMPI_MCA_ess_singleton_isolated", "1")
+    session = tempfile.mkdtemp(prefix="ompi_")
+    env["OMPI_MCA_orte_tmpdir_base"] = session
     p = subprocess.run(cmd, cwd=workdir, capture_output=True, text=True, env=env)
+    shutil.rmtree(session, ignore_errors=True)
+    with open(os.path.join(workdir, "output.txt"), "w") as f:
+        f.write(p.stdout + p.stderr)
     if expect_ok and p.returncode != 0:
         screen = open(os.path.join(workdir, "screen.txt")).read() if os.path.exists(os.path.join(workdir, "screen.txt")) else ""
         fail("lmp-dem failed (%d) in %s:\n%s\n%s\n%s" % (p.returncode, workdir, p.stdout[-3000:], p.stderr[-3000:], screen[-3000:]))
@@ -323,3 +332,9 @@ run {steps}
         contacts = [{"index": int(r[0]), "work_in": r[2], "work_returned": r[3], "dissipated": r[5]} for r in rows]
         return {"epsilon": thermo[-1]["c_ke"] / thermo[0]["c_ke"], "contacts": contacts,
                 "dissipated": thermo[-1]["c_energy[6]"], "ke_initial": thermo[0]["c_ke"]}
+
+
+def finish(root, message):
+    """All checks passed: remove the test's scratch folder (kept when a check fails)."""
+    shutil.rmtree(root, ignore_errors=True)
+    print(message)

@@ -79,4 +79,4 @@ for ranks in (1, 2):
               and not crashed and not ran)
         L.check(ok, "%s (%d rank%s): exit %d, %s" % (name, ranks, "s" if ranks > 1 else "", p.returncode,
                                                        errors[0] if errors else "no ERROR line: " + " | ".join(lines[-5:])))
-print("all bad-input checks passed")
+L.finish(root, "all bad-input checks passed")

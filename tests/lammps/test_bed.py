@@ -118,4 +118,4 @@ for model in ["pournin", "viscoelastic"]:
     worst = max(abs(res[0][k] - res[1][k]) / max(abs(res[0][k]), 1e-300) for k in res[0] if k != "Step")
     L.check(res[0]["c_energy[1]"] == res[1]["c_energy[1]"] and worst <= 1e-12,
             "%s bed: run 100 three times = run 300 (%d contacts, energies to %.1e <= 1e-12)" % (model, res[0]["c_energy[1]"], worst))
-print("all bed checks passed")
+L.finish(root, "all bed checks passed")

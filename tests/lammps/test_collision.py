@@ -93,4 +93,4 @@ for (label, key, ratio), d in diffs.items():
     if ratio == 400.0:
         q = d / diffs[(label, key, 200.0)]
         L.check(0.4 <= q <= 0.6, "viscoelastic %s %s: the difference is first order (dt/2 gives %.3f of it)" % (label, key, q))
-print("all collision checks passed")
+L.finish(root, "all collision checks passed")

@@ -72,4 +72,4 @@ for ratio in (200.0, 400.0):
 L.check(abs(d[(200.0, 2)] - d[(200.0, 1)]) <= 1e-10, "viscoelastic column: 2 ranks equal 1 rank to 1e-10")
 q = d[(400.0, 1)] / d[(200.0, 1)]
 L.check(0.3 <= q <= 0.7, "viscoelastic column: the difference is first order (dt/2 gives %.2f of it)" % q)
-print("all column checks passed")
+L.finish(root, "all column checks passed")

@@ -143,4 +143,4 @@ for model in ["pournin", "viscoelastic", "walton"]:
                     worst = max(worst, abs(p - q) / max(abs(p), abs(q)))
     L.check(worst <= 1e-12, "%s: %d contact rows (15 columns each) equal on 1 and 2 ranks at every step: largest relative difference %.1e <= 1e-12"
             % (model, rows_compared, worst))
-print("all migration checks passed")
+L.finish(root, "all migration checks passed")
