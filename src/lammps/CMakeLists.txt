@@ -27,8 +27,6 @@ configure_file(${CMAKE_CURRENT_BINARY_DIR}/registered_models.hpp.in
 add_executable(lmp-dem ${dem_lammps_sources})
 target_include_directories(lmp-dem PRIVATE ${CMAKE_SOURCE_DIR} ${CMAKE_CURRENT_SOURCE_DIR}
                            ${CMAKE_CURRENT_BINARY_DIR})
-# The MPI C++ bindings are not needed (LAMMPS uses the C API) and clash with the C++20 build.
+# LAMMPS uses the C API of MPI; skip the deprecated C++ bindings its headers would pull in.
 target_compile_definitions(lmp-dem PRIVATE OMPI_SKIP_MPICXX MPICH_SKIP_MPICXX)
-# LAMMPS's headers are not -Wpedantic clean; keep our warnings for our code only.
-target_compile_options(lmp-dem PRIVATE -Wno-pedantic)
 target_link_libraries(lmp-dem PRIVATE LAMMPS::lammps fmt::fmt-header-only Eigen3::Eigen MPI::MPI_CXX)
