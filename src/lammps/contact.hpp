@@ -30,12 +30,14 @@ struct ContactRecord {
   Vec3 tangential_force = Vec3::Zero();
 };
 
-// Packed into MPI buffers as raw bytes (the history fix): it must stay plain. (Eigen's fixed-size
-// vectors declare copy constructors, so the record is not formally trivially copyable; their
-// storage is three doubles, which is what the bytes carry.)
+// Packed into MPI buffers as raw bytes (the history fix): it must stay plain: no pointer, no
+// owned memory, nothing a destructor would release. (Eigen's fixed-size vectors declare copy
+// constructors, so the record is not formally trivially copyable; their storage is three
+// doubles, which is what the bytes carry. The models' states with bookkeeping extend their
+// path state by inheritance, which is not standard layout but is still plain bytes.)
 template <class Model>
-inline constexpr bool packable = std::is_standard_layout_v<ContactRecord<Model>> &&
-                                 std::is_trivially_destructible_v<ContactRecord<Model>>;
+inline constexpr bool packable = std::is_trivially_destructible_v<ContactRecord<Model>> &&
+                                 !std::is_polymorphic_v<ContactRecord<Model>>;
 
 // A grain as the contact sees it: velocity, spin, radius. A wall is grain 1 at rest, radius 0.
 struct Side {
