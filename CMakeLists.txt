@@ -49,7 +49,8 @@ set(DEM_CASES
   column
   bead_on_plane
   benchmark
-  deposition)
+  deposition
+  impact)
 
 foreach(model ${DEM_MODELS})
   string(REPLACE ":" ";" parts ${model})

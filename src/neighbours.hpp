@@ -55,7 +55,7 @@ template <class Fill>
 void build_rows(std::size_t n, bool images, Candidates& out, Fill&& fill) {
   out.row.assign(n + 1, 0);
   std::vector<std::vector<std::uint64_t>> parts;
-#pragma omp parallel if (n > 4096)
+#pragma omp parallel if (n > 8192)
   {
 #ifdef _OPENMP
     const int T = omp_get_num_threads(), t = omp_get_thread_num();

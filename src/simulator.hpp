@@ -161,15 +161,27 @@ class Simulator {
 
   // One time step; the integrator decides the order of kicks, drifts and forces.
   void step() {
-    if (steps == 0) {  // forces at t = 0; nothing has moved yet, so no spring increment
+    if (steps == 0 || restart_) {  // forces at t = 0; nothing has moved yet, so no spring increment
       prepare();
       spring_dt_ = 0.0;
       compute_forces();
+      restart_ = false;
     }
     spring_dt_ = dt;
     Integrator::step(*this);
     time += dt;
     ++steps;
+  }
+
+  // After grains were added or moved by hand between steps: the next step starts as the first
+  // one does (forces at the current positions, lists rebuilt; contact histories are kept).
+  void restart() { restart_ = true; }
+  // The energy ledger from now on: contact and gravity work start again from zero.
+  void reset_energy_ledger() {
+    closed_work_ = gravity_work_ = 0.0;
+    if constexpr (ledger)
+      for (auto* t : {&pairs_, &walls_})
+        for (auto& c : t->rec) c.work = 0.0;
   }
 
   // The contacts as records (i, j filled in), in slot order: grain by grain, partners
@@ -332,8 +344,10 @@ class Simulator {
   }
 
  private:
-  // Below these sizes a loop runs on one thread: forking costs more than it saves.
-  static constexpr long parallel_grains = 4096, parallel_slots = 2048;
+  // Below these sizes a loop runs on one thread: a parallel region's fork and barrier cost a
+  // few microseconds on idle cores, far more when the cores are shared (threads then wait for
+  // each other), and a loop over 8192 grains or slots takes 0.1 - 0.5 ms.
+  static constexpr long parallel_grains = 8192, parallel_slots = 8192;
 
   using Table = ContactTable<SlotState>;
   Table pairs_, walls_;
@@ -348,6 +362,7 @@ class Simulator {
   double spring_dt_ = 0;  // time over which springs move in this evaluation (0 at t = 0)
   double moved2_ = 0;     // largest squared displacement since the last build
   long builds_ = 0;
+  bool restart_ = false;
 
   void prepare() {
     Particles& p = particles;

@@ -195,11 +195,12 @@ template <class Model>
 std::vector<Vec3> threaded_run(int threads) {
   omp_set_num_threads(threads);
   Simulator<Model, Periodic<CellGrid>> sim(Model::Params::calibrate(spec()), 1e-6);
-  fill(sim, 5000, 4, 11);  // over the threading thresholds (4096 slots, 4096 grains)
+  fill(sim, 9000, 4, 11);  // over the threading thresholds (8192 slots, 8192 grains)
   sim.skin = 0.5e-3;
   sim.resort_every = 3;
   for (int k = 0; k < 150; ++k) sim.step();
-  BOOST_REQUIRE_GT(sim.pair_slots(), 4096u);
+  BOOST_REQUIRE_GT(sim.pair_slots(), 8192u);
+  BOOST_REQUIRE_GT(sim.particles.size(), 8192u);
   std::vector<Vec3> out(2 * sim.particles.size());
   for (std::size_t k = 0; k < sim.particles.size(); ++k) {
     out[sim.particles.id[k]] = sim.particles.x[k];

@@ -36,7 +36,7 @@ std::vector<Vec3> run(int threads) {
         sim.particles.add(Vec3(i * a, j * a, 0.9999 * R + k * a), R, 1e-5,
                           Vec3(0.01 * u(rng), 0.01 * u(rng), 0.01 * u(rng)), Vec3(u(rng), u(rng), u(rng)));
   for (int n = 0; n < 30; ++n) sim.step();
-  BOOST_REQUIRE_GT(sim.pair_contacts().size(), 4096u);
+  BOOST_REQUIRE_GT(sim.pair_slots(), 8192u);  // the slot loop runs on the threads
   BOOST_TEST_MESSAGE(sim.pair_contacts().size() << " grain contacts, " << sim.wall_contacts().size() << " on the floor");
   std::vector<Vec3> out = sim.particles.x;
   out.insert(out.end(), sim.particles.w.begin(), sim.particles.w.end());

@@ -53,7 +53,7 @@ struct Config {
 struct Result {
   bool settled = false;
   double settling_time = 0, end_time = 0;
-  long steps = 0;
+  long steps = 0, builds = 0;
   double kinetic_energy = 0, ke_scale = 0;  // at the end; N m g d
   double packing_fraction = 0, bulk_from = 0, bulk_to = 0, surface = 0;
   double coordination = 0, coordination_bulk = 0, no_contact_fraction = 0;
@@ -151,6 +151,7 @@ Result run(const Config& cfg, Hook&& hook, Progress&& progress) {
   sim.require_finite();
   res.end_time = sim.time;
   res.steps = sim.steps;
+  res.builds = sim.neighbour_builds();
   res.kinetic_energy = sim.kinetic_energy();
 
   // The bed and what it is made of.

@@ -62,7 +62,8 @@ int main(int argc, char** argv) {
                      {"wall_contacts", r.wall_contacts},
                      {"max_overlap_over_radius", r.max_overlap_ratio},
                      {"static_overlap_over_radius", r.static_overlap_ratio},
-                     {"outside_box", r.outside_box}};
+                     {"outside_box", r.outside_box},
+                     {"neighbour_builds", r.builds}};
     cli::add_run_cost(j, r.steps, seconds, vtk);
     j["particle_steps_per_second"] = double(r.grains_kept) * r.steps / seconds;
     const auto dir = cli::output_dir(out);
