@@ -17,6 +17,7 @@ add_test(NAME cli_bad_input COMMAND bash ${CMAKE_SOURCE_DIR}/tests/test_cli.sh $
 dem_test(test_threads)
 add_test(NAME paraview_scripts COMMAND bash ${CMAKE_SOURCE_DIR}/tests/test_paraview.sh ${CMAKE_BINARY_DIR}/bin)
 dem_test(test_dense)
+dem_test(test_scenes)
 # ctest -j2 runs two suites at once on two cores: one OpenMP thread each (the thread tests set
 # their own counts), so that no suite's threads wait for a core the other suite holds.
 get_property(dem_tests DIRECTORY PROPERTY TESTS)

@@ -23,7 +23,9 @@
 //                   own ledger: work in minus work returned minus what is still stored), still
 //                   stored in the contacts, and kinetic energy left. The simulator's energy
 //                   ledger checks that nothing escapes: kinetic energy change = work of gravity
-//                   - work done on the contacts, to round-off (energy_balance_error).
+//                   - work done on the contacts, to round-off (energy_balance_error); the
+//                   models' ledgers, summed over every contact (path_dissipated), differ from
+//                   it by the integrator's energy error, O(dt^2).
 #pragma once
 
 #include <algorithm>
@@ -62,6 +64,7 @@ struct Result {
   double stopping_time = -1;  // < 0: did not stop by max_time
   double end_time = 0;
   double dissipated = 0, stored = 0, kinetic_left = 0, potential_lost = 0;
+  double path_dissipated = 0;  // the models' own ledgers, summed over every contact since the impact
   double energy_balance_error = 0;  // relative to the impact energy
   std::size_t max_projectile_contacts = 0;
   double max_overlap_ratio = 0;
@@ -151,9 +154,21 @@ Result run(const Config& cfg, Hook&& hook, Progress&& progress) {
   const double z_start = z0 - Rp;  // lowest point at the start
   double slow_since = -1;
   hook(run);
+  using RunModel = typename Simulator<Model, Scene>::model_type;
+  auto path = [&](const auto& c) {  // dissipated on the model's own force-overlap paths
+    if constexpr (keeps_books<RunModel>())
+      return c.normal.ledger.dissipated() + c.tangential.state.ledger.dissipated();
+    else
+      return 0.0;
+  };
+  // Contacts open at the impact count from there: subtract what they had dissipated before.
+  for (const auto& cc : run.pair_contacts()) res.path_dissipated -= path(cc);
+  for (const auto& cc : run.wall_contacts()) res.path_dissipated -= path(cc);
   for (;;) {
     run.step();
     hook(run);
+    for (const auto& cc : run.closed_pairs()) res.path_dissipated += path(cc);
+    for (const auto& cc : run.closed_wall_contacts()) res.path_dissipated += path(cc);
     progress(run.steps, run.time - t0, cfg.max_time);
     const std::size_t k = run.index_of(projectile);
     const Vec3& v = run.particles.v[k];
@@ -193,6 +208,8 @@ Result run(const Config& cfg, Hook&& hook, Progress&& progress) {
     for (const auto& cc : run.wall_contacts()) stored += cc.normal.ledger.stored + cc.tangential.state.ledger.stored;
   }
   res.stored = stored;
+  for (const auto& cc : run.pair_contacts()) res.path_dissipated += path(cc);
+  for (const auto& cc : run.wall_contacts()) res.path_dissipated += path(cc);
   // The integrator's exact account: work done on the contacts = KE lost + gravity's work; what
   // the contacts took and do not hold any more is dissipated.
   res.dissipated = work - stored;

@@ -61,6 +61,7 @@ int main(int argc, char** argv) {
                      {"stopping_time", r.stopping_time >= 0 ? nlohmann::json(r.stopping_time) : nlohmann::json(nullptr)},
                      {"end_time", r.end_time},
                      {"dissipated", r.dissipated},
+                     {"path_dissipated", r.path_dissipated},
                      {"stored", r.stored},
                      {"kinetic_left", r.kinetic_left},
                      {"potential_lost", r.potential_lost},

@@ -1,0 +1,126 @@
+// The dense scenes end to end, small: deposition (every grain kept, none out of the box,
+// overlaps bounded, the bed file read back exactly) and the impact on the bed it wrote
+// (energy conserved to the ledger's round-off; the models' path ledgers agree with the
+// integrator's account to its O(dt^2) error).
+#define BOOST_TEST_MODULE scenes
+#include <boost/test/unit_test.hpp>
+
+#include <filesystem>
+
+#include "cases/deposition/deposition.hpp"
+#include "cases/impact/impact.hpp"
+#include "models/pournin.hpp"
+#include "models/viscoelastic.hpp"
+#include "models/walton.hpp"
+
+using namespace dem;
+
+namespace {
+deposition::Config small_bed() {
+  deposition::Config c;
+  c.grains = 600;
+  c.width = 0.012;  // 12 mean diameters: 9 x 9 grains per lattice layer
+  c.max_time = 0.5;
+  return c;
+}
+std::filesystem::path scratch(const std::string& name) {
+  const auto dir = std::filesystem::temp_directory_path() / ("dem_test_scenes_" + std::to_string(::getpid()));
+  std::filesystem::create_directories(dir);
+  return dir / name;
+}
+}  // namespace
+
+template <class Model, bool Periodic>
+deposition::Result deposit(const deposition::Config& c) {
+  auto r = deposition::run<Model, Periodic>(c, NoHook{}, [](long, double, double) {});
+  BOOST_TEST_MESSAGE(Model::name << (Periodic ? " periodic" : " walled") << ": settled " << r.settled << " at "
+                                 << r.settling_time << " s, packing fraction " << r.packing_fraction
+                                 << ", coordination " << r.coordination_bulk << ", max overlap "
+                                 << r.max_overlap_ratio << " R (static estimate " << r.static_overlap_ratio << " R)");
+  BOOST_CHECK_EQUAL(r.grains_kept, std::size_t(c.grains));
+  BOOST_CHECK_EQUAL(r.bed.grains.size(), std::size_t(c.grains));
+  BOOST_CHECK_EQUAL(r.outside_box, 0u);
+  // The bound: a settled bed carries its weight on contacts of the loading stiffness; the
+  // largest contact force in a packing is a few times the mean (force chains: an exponential
+  // tail, its largest of ~2000 contacts ~ ln(2000) ~ 8 times the mean), and the paper's model
+  // can rest on its softer final branch (slope alpha k1, alpha = 0.5 here). So the largest
+  // overlap stays below 8 / alpha = 16 times the static estimate, and far below the 1% of a
+  // radius that soft-sphere codes aim at.
+  BOOST_CHECK_LT(r.max_overlap_ratio, 16 * r.static_overlap_ratio);
+  BOOST_CHECK_LT(r.max_overlap_ratio, 0.01);
+  for (const auto& g : r.bed.grains) {
+    BOOST_CHECK(g.x.z() > 0);
+    if (!Periodic) BOOST_CHECK(g.x.x() > 0 && g.x.x() < c.width && g.x.y() > 0 && g.x.y() < c.width);
+  }
+  return r;
+}
+
+BOOST_AUTO_TEST_CASE(deposition_keeps_its_grains_in_the_box) {
+  const auto r = deposit<Viscoelastic, false>(small_bed());  // four side walls
+  BOOST_CHECK(r.settled);
+}
+
+BOOST_AUTO_TEST_CASE(deposition_packs_and_the_bed_file_round_trips) {
+  deposition::Config c = small_bed();
+  c.grains = 1000;
+  c.width = 0.008;     // periodic 8 x 8 diameters, 14 diameters deep: a bulk slab 4 from each end
+  c.settle_ke = 1e-4;  // a tenth of a grain's m g d per grain still moving
+  const auto r = deposit<Walton, true>(c);
+  BOOST_CHECK(r.settled);
+  // A random packing of frictional spheres (mu = 0.5) of similar size: solid fraction 0.55 - 0.64
+  // (random loose to random close) and 4 - 6 contacts per grain in the bulk.
+  BOOST_CHECK(r.packing_fraction > 0.55 && r.packing_fraction < 0.64);
+  BOOST_CHECK(r.coordination_bulk > 4.0 && r.coordination_bulk < 6.0);
+  const auto file = scratch("bed.data");
+  write_bed(file, r.bed, "test bed");
+  const Bed b = read_bed(file);
+  BOOST_REQUIRE_EQUAL(b.grains.size(), r.bed.grains.size());
+  for (std::size_t k = 0; k < b.grains.size(); ++k) {
+    BOOST_CHECK_EQUAL(b.grains[k].id, r.bed.grains[k].id);
+    BOOST_CHECK((b.grains[k].x - r.bed.grains[k].x).norm() == 0.0);  // 17 digits: exact
+    BOOST_CHECK((b.grains[k].v - r.bed.grains[k].v).norm() == 0.0);
+    BOOST_CHECK_EQUAL(b.grains[k].diameter, r.bed.grains[k].diameter);
+  }
+  for (int a = 0; a < 2; ++a) BOOST_CHECK_EQUAL(b.box.hi[a], r.bed.box.hi[a]);
+}
+
+// One bed for both impacts (each model first relaxes it with its own contact histories).
+std::filesystem::path impact_bed() {
+  static const std::filesystem::path file = [] {
+    const auto f = scratch("impact_bed.data");
+    write_bed(f, deposit<Viscoelastic, true>(small_bed()).bed, "test bed");
+    return f;
+  }();
+  return file;
+}
+
+template <class Model>
+void impact_on_a_small_bed() {
+  const auto file = impact_bed();
+  impact::Config c;
+  c.bed = file.string();
+  c.diameter = 3e-3;
+  c.drop_height = 0.02;
+  c.relax = 1e-3;
+  c.max_time = 0.01;
+  c.settle = 2e-3;
+  const auto r = impact::run<Model>(c, NoHook{}, [](long, double, double = 0) {});
+  BOOST_TEST_MESSAGE(Model::name << " impact: depth " << r.final_depth << " m, dissipated " << r.dissipated
+                                 << " J (paths " << r.path_dissipated << " J) of " << r.impact_energy + r.potential_lost
+                                 << " J, balance error " << r.energy_balance_error);
+  // Round-off: the ledger books each contact's exact share of every kick; summed over ~1e4
+  // steps and ~2e3 contacts, 1e-16 relative per term stays below 1e-11 of the impact energy.
+  BOOST_CHECK_LT(std::abs(r.energy_balance_error), 1e-11);
+  BOOST_CHECK_GT(r.final_depth, 0.0);
+  BOOST_CHECK_GT(r.max_projectile_contacts, 0u);
+  // The models' own accounts follow each contact's force-overlap path; the integrator's differs
+  // from it by its energy error, which the column bounds by (pi dt / t_c)^2 = 4e-3 of the work
+  // brought at dt = t_c/50 (tests/test_column.cpp); the work brought here is about the energy
+  // released, so 1e-2 of it leaves a margin of 2.5.
+  const double released = r.impact_energy + r.potential_lost;
+  BOOST_CHECK_LT(std::abs(r.path_dissipated - r.dissipated), 1e-2 * released);
+  BOOST_CHECK_GT(r.dissipated, 0.5 * released);
+}
+
+BOOST_AUTO_TEST_CASE(impact_conserves_energy_viscoelastic) { impact_on_a_small_bed<Viscoelastic>(); }
+BOOST_AUTO_TEST_CASE(impact_conserves_energy_pournin) { impact_on_a_small_bed<Pournin>(); }
