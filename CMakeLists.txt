@@ -8,6 +8,14 @@ if(NOT CMAKE_BUILD_TYPE)
   set(CMAKE_BUILD_TYPE Release)
 endif()
 set(CMAKE_CXX_FLAGS_RELEASE "-O3")
+# The contact loop is arithmetic on 3-vectors: AVX and FMA shorten it by a quarter (measured by
+# the benchmark). The build is always local, so the default targets this machine's CPU;
+# -DDEM_NATIVE=OFF builds portable binaries (e.g. to run them under valgrind, which does not
+# decode AVX-512).
+option(DEM_NATIVE "optimise for the building machine's CPU (-march=native)" ON)
+if(DEM_NATIVE)
+  add_compile_options(-march=native)
+endif()
 add_compile_options(-Wall -Wextra -Wpedantic)
 set(CMAKE_RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/bin)
 

@@ -141,7 +141,20 @@ struct PourninPath {
     return area_to_origin(c, t, t.xi);
   }
 
-  static double advance(const Coeffs& c, State& s, double x) {
+  // Work of the force along the current branch from a to b: linear while loading, with one
+  // kink at the knee while unloading (2a above it, 2b below). The trapezoids of
+  // integrate_linear_pieces, written out: this runs once per contact and step.
+  DEM_HOT static double work_along(const Coeffs& c, const State& s, double a, double b) {
+    if (a == b) return 0.0;
+    const double fa = force_at(c, s, a), fb = force_at(c, s, b);
+    if (s.unloading && s.xx > std::min(a, b) && s.xx < std::max(a, b)) {
+      const double fk = force_at(c, s, s.xx);
+      return 0.5 * (fa + fk) * (s.xx - a) + 0.5 * (fk + fb) * (b - s.xx);
+    }
+    return 0.5 * (fa + fb) * (b - a);
+  }
+
+  DEM_HOT static double advance(const Coeffs& c, State& s, double x) {
     const bool up = x > s.xi, down = x < s.xi;
     if (down && !s.unloading) {
       if constexpr (Bookkeeping) ++s.reversals;
@@ -152,8 +165,7 @@ struct PourninPath {
       s.xr = s.xi;
       s.fr = s.phi;
     }
-    const double dw = integrate_linear_pieces([&](double q) { return force_at(c, s, q); }, s.xi,
-                                              x, std::array<double, 1>{s.unloading ? s.xx : -1.0});
+    const double dw = work_along(c, s, s.xi, x);
     s.E += dw;
     if (up) s.W += dw; else s.R -= dw;
     s.xi = x;

@@ -352,6 +352,14 @@ class Simulator {
   using Table = ContactTable<SlotState>;
   Table pairs_, walls_;
   std::vector<Vec3> own_force_, own_arm_;  // per grain: the sums over its own row
+  // Column sums without a gather (see scatter_plan): per grain, +f and the arm of the slots
+  // whose partner it is, added by the thread of the lowest row block holding such a slot;
+  // the slots of other blocks pass through the exchange and are added after, in slot order.
+  std::vector<Vec3> col_force_, col_arm_;
+  std::vector<std::uint8_t> direct_;                  // per slot: scattered by its thread
+  std::vector<std::uint32_t> mixed_start_, mixed_slot_;  // per grain: its exchange slots
+  int plan_threads_ = 0;
+  bool plan_ok_ = false;  // false after every build
   std::vector<Record> closed_pairs_, closed_walls_;
   std::vector<std::vector<Record>> closed_parts_;
   typename CellGrid::Grid grid_;
@@ -390,6 +398,7 @@ class Simulator {
 
   void build() {
     Particles& p = particles;
+    plan_ok_ = false;  // new rows: a new scatter plan
     if constexpr (any_periodic) {  // back into the box: a grain at hi comes back at lo
       const Vec3 L = box.length();
       for (std::size_t k = 0; k < p.size(); ++k)
@@ -557,6 +566,49 @@ class Simulator {
     return r;
   }
 
+  // Rows are split into T contiguous blocks, [n t / T, n (t + 1) / T), one per thread.
+  static std::size_t block_begin(std::size_t n, int t, int T) { return n * t / T; }
+  static int block_of(std::size_t r, std::size_t n, int T) {
+    int t = static_cast<int>(r * T / std::max<std::size_t>(n, 1));
+    while (t + 1 < T && block_begin(n, t + 1, T) <= r) ++t;
+    while (t > 0 && block_begin(n, t, T) > r) --t;
+    return t;
+  }
+  // Which pair slots scatter their force straight into the partner's column sum. Grain k's
+  // column sum is, for any T, the sum from zero of its column slots' forces in ascending slot
+  // order. The thread of the lowest block holding one of k's column slots adds those of its
+  // own block in order while it runs; slots of higher blocks (there are few: grains are
+  // sorted along a space-filling curve, so partners are mostly in the same block) go through
+  // the exchange and are added, in order, by the gather. Same additions in the same order:
+  // bitwise the same result on any number of threads, and no gather at all on one.
+  void scatter_plan(int T) {
+    if (T == plan_threads_ && plan_ok_) return;
+    plan_threads_ = T;
+    plan_ok_ = true;
+    const Table& P = pairs_;
+    const std::size_t n = P.grains();
+    std::vector<int> first_block(n, -1), row_block(n);
+    for (std::size_t i = 0; i < n; ++i) row_block[i] = block_of(i, n, T);
+    for (std::size_t i = 0; i < n; ++i)
+      for (std::uint32_t e = P.rows.row[i]; e < P.rows.row[i + 1]; ++e) {
+        int& b = first_block[P.rows.other[e]];
+        if (b < 0) b = row_block[i];  // rows ascend: the first seen is the lowest block
+      }
+    direct_.assign(P.slots(), 1);
+    for (std::size_t i = 0; i < n; ++i)
+      for (std::uint32_t e = P.rows.row[i]; e < P.rows.row[i + 1]; ++e)
+        direct_[e] = row_block[i] == first_block[P.rows.other[e]];
+    mixed_start_.assign(n + 1, 0);
+    mixed_slot_.clear();
+    for (std::size_t k = 0; k < n; ++k) {
+      for (std::uint32_t c = P.col[k]; c < P.col[k + 1]; ++c)
+        if (!direct_[P.col_slot[c]]) mixed_slot_.push_back(P.col_slot[c]);
+      mixed_start_[k + 1] = static_cast<std::uint32_t>(mixed_slot_.size());
+    }
+    col_force_.assign(n, Vec3::Zero());
+    col_arm_.assign(n, Vec3::Zero());
+  }
+
   // The slot loop, for grain pairs or grain-wall pairs: overlap, evaluate in place, exchange.
   template <bool Wall>
   void evaluate_slots(Table& T, std::vector<Record>& closed) {
@@ -573,13 +625,25 @@ class Simulator {
     SlotState* rec = T.rec.data();
     std::uint8_t* on = T.on.data();
     Exchange* out = T.out.data();
+#ifdef _OPENMP
+    const int nt = static_cast<long>(T.slots()) > parallel_slots ? omp_get_max_threads() : 1;
+#else
+    const int nt = 1;
+#endif
     Vec3* own_force = nullptr;
     Vec3* own_arm_of = nullptr;
+    Vec3* col_force = nullptr;
+    Vec3* col_arm = nullptr;
+    const std::uint8_t* direct = nullptr;
     if constexpr (!Wall) {
       own_force_.resize(n);
       if constexpr (rotation && tangential) own_arm_.resize(n);
       own_force = own_force_.data();
       own_arm_of = own_arm_.data();
+      scatter_plan(nt);
+      col_force = col_force_.data();
+      col_arm = col_arm_.data();
+      direct = direct_.data();
     }
     const Params& prm = Wall ? wall_params : params;
     auto row = [&](long i, std::vector<Record>& mine, std::uint64_t& worst) {
@@ -621,11 +685,20 @@ class Simulator {
           }
           const bool jumped = c.u.dot(u) < std::sqrt(0.5);
           const Vec3 f = evaluate<Wall>(p, prm, c, u, xi_n, i, j);
-          out[e].f = f;
-          if constexpr (rotation && tangential) out[e].arm = -u.cross(f);
-          if constexpr (!Wall) {  // the row's own grain gathers here (see gather)
-            own_f -= f;
-            if constexpr (rotation && tangential) own_arm += out[e].arm;
+          out[e].f = f;  // kept for observers and the energy ledger
+          Vec3 arm = Vec3::Zero();
+          if constexpr (rotation && tangential) arm = -u.cross(f);
+          if constexpr (!Wall) {
+            own_f -= f;  // the row's own grain, in row order
+            if constexpr (rotation && tangential) own_arm += arm;
+            if (direct[e]) {  // the partner's column sum, in slot order (scatter_plan)
+              col_force[j] += f;
+              if constexpr (rotation && tangential) col_arm[j] += arm;
+            } else if constexpr (rotation && tangential) {
+              out[e].arm = arm;
+            }
+          } else if constexpr (rotation && tangential) {
+            out[e].arm = arm;
           }
           if (xi_n > 0.5 * r_min || jumped) worst = std::min(worst, 2 * std::uint64_t(e) + jumped);
         } else if (on[e]) {
@@ -639,19 +712,20 @@ class Simulator {
         if constexpr (rotation && tangential) own_arm_of[i] = own_arm;
       }
     };
-#ifdef _OPENMP
-    const int nt = static_cast<long>(T.slots()) > parallel_slots ? omp_get_max_threads() : 1;
-#else
-    const int nt = 1;
-#endif
     closed_parts_.resize(std::max<std::size_t>(closed_parts_.size(), nt));
     for (auto& part : closed_parts_) part.clear();
     if (nt > 1) {
 #pragma omp parallel num_threads(nt) reduction(min : bad)
       {
-        std::vector<Record>& mine = closed_parts_[omp_get_thread_num()];
-#pragma omp for schedule(static)
-        for (long i = 0; i < n; ++i) row(i, mine, bad);
+        // Our own blocks (block_begin), not the runtime's: scatter_plan relies on them. Block b
+        // keeps its closed contacts in closed_parts_[b]; should the runtime give fewer threads
+        // than asked, each takes several blocks (a grain's column is still summed by one
+        // block at a time, in order).
+        const int t = omp_get_thread_num(), T_ = omp_get_num_threads();
+        for (int b = t; b < nt; b += T_) {
+          const long lo = static_cast<long>(block_begin(n, b, nt)), hi = static_cast<long>(block_begin(n, b + 1, nt));
+          for (long i = lo; i < hi; ++i) row(i, closed_parts_[b], bad);
+        }
       }
     } else {
       for (long i = 0; i < n; ++i) row(i, closed_parts_[0], bad);
@@ -682,9 +756,9 @@ class Simulator {
                              "; the grains go through each other (contact too soft for this impact: shorter --t-c or lower speed)");
   }
 
-  // Newton's third law and the torques of Eq. (17): each grain gathers, in a fixed order,
+  // Newton's third law and the torques of Eq. (17): each grain sums, in a fixed order,
   // gravity, -f of its own row's slots (summed by the slot loop, in row order), +f of its
-  // column's, +f of its walls'.
+  // column's (summed from zero in slot order: scatter_plan), +f of its walls'.
   void gather(double kick_h) {
     Particles& p = particles;
     const long n = static_cast<long>(p.size());
@@ -695,10 +769,19 @@ class Simulator {
       F += own_force_[k];
       Vec3 arm = Vec3::Zero();
       if constexpr (rotation && tangential) arm = own_arm_[k];
-      for (std::uint32_t s = P.col[k]; s < P.col[k + 1]; ++s) {
-        const Exchange& x = P.out[P.col_slot[s]];
-        F += x.f;
-        if constexpr (rotation && tangential) arm += x.arm;
+      Vec3 cf = col_force_[k], ca = Vec3::Zero();
+      if constexpr (rotation && tangential) ca = col_arm_[k];
+      for (std::uint32_t s = mixed_start_[k]; s < mixed_start_[k + 1]; ++s) {
+        const std::uint32_t e = mixed_slot_[s];
+        if (!P.on[e]) continue;
+        cf += P.out[e].f;
+        if constexpr (rotation && tangential) ca += P.out[e].arm;
+      }
+      F += cf;
+      col_force_[k].setZero();  // ready for the next step's scatter
+      if constexpr (rotation && tangential) {
+        arm += ca;
+        col_arm_[k].setZero();
       }
       if constexpr (Scene::walls)
         for (std::uint32_t e = W.rows.row[k]; e < W.rows.row[k + 1]; ++e) {
