@@ -3,7 +3,8 @@
 
     /usr/bin/python3 cases/reproduce.py --bin build/bin --out results
 
-Runs the case binaries (column-<model>, bead_on_plane-<model>), keeps every run's output
+Runs the case binaries (column-<model>, bead_on_plane-<model>, and through cases/dense.py
+deposition-<model> and impact-<model>), keeps every run's output
 under OUT/runs/, writes one CSV and one PNG per figure into OUT/, and a report OUT/report.md
 that lists every figure with its numbers and states, for each claim of the paper, whether
 these runs reproduce it. Nothing here is tuned: the binaries run the equations as written.
@@ -66,6 +67,8 @@ def main():
     ap.add_argument("--out", default="results", help="output folder")
     ap.add_argument("--points", type=int, default=31, help="Fig. 4: gap ratios from 1e-3 to 1e2")
     ap.add_argument("--jobs", type=int, default=os.cpu_count() or 2)
+    ap.add_argument("--no-dense", action="store_true",
+                    help="skip the dense scenes (cases/dense.py: deposition per model, impact sweep; ~15 min on 2 cores)")
     a = ap.parse_args()
     t0 = time.time()
     out, runs = a.out, os.path.join(a.out, "runs")
@@ -469,7 +472,15 @@ def main():
     report += ["5. *Eq. (30), 0 < alpha <= 1 - e_n^2.* The paper's own runs (alpha = 0.5, 0.9 at e_n = 0.9) violate it; the "
                "bound under which Eqs. (26)-(27) never give back more than was brought is alpha <= e_n^2 (README), which we "
                "enforce for both readings (a single contact is the same law in both).", "",
-               f"Total wall time of this reproduction: {time.time() - t0:.1f} s ({len(res)} runs).", ""]
+               f"Wall time of the figures above: {time.time() - t0:.1f} s ({len(res)} runs).", ""]
+    if not a.no_dense:  # the dense scenes: their own script, their section here (figures under OUT/dense)
+        sys.dont_write_bytecode = True  # no __pycache__ in the source tree
+        sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
+        import dense  # noqa: E402
+        t1 = time.time()
+        section = dense.main(["--bin", a.bin, "--out", os.path.join(out, "dense"), "--jobs", str(a.jobs)])
+        report += [line.replace("](", "](dense/") if line.startswith("![") else line for line in section]
+        report += [f"Wall time of the dense scenes: {time.time() - t1:.0f} s.", ""]
     with open(os.path.join(out, "report.md"), "w") as f:
         f.write("\n".join(report))
     print(f"wrote {out}/report.md, figures 4-8, t_e(alpha) and the (e_n, alpha) map ({len(res)} runs, {time.time() - t0:.1f} s)")

@@ -76,6 +76,7 @@ def scan(streams):
             r = _range(pd, name, comp)
             if r:
                 st[key] = [min(st[key][0], r[0]), max(st[key][1], r[1])]
+        st["ngrains"] = max(st.get("ngrains", 0), p.GetDataInformation().GetNumberOfPoints())
         r = _range(pd, "radius")
         if r:
             st["rmin"], st["rmax"] = min(st["rmin"], r[0]), max(st["rmax"], r[1])
@@ -134,9 +135,29 @@ def _scalar_bar(lut, view, title, x):
     return bar
 
 
-def build(streams, st, view, grain_colour="speed", title=None):
-    """Grains as true-size spheres, contacts as force-coloured tubes of force-dependent
-    radius, walls translucent, time and contact count annotated."""
+BRANCHES = ["none", "loading (1)", "unloading (2a)", "final elastic (2b)", "reloading (3)",
+            "force free", "sliding"]  # models/common.hpp, Branch
+BRANCH_RGB = [[0.6, 0.6, 0.6], [0.84, 0.15, 0.16], [0.12, 0.47, 0.71], [0.17, 0.63, 0.17],
+              [1.0, 0.5, 0.05], [0.58, 0.4, 0.74], [0.55, 0.34, 0.29]]
+
+
+def _cut(source, st, name):
+    """Keep what lies on the near side (y below the middle of the scene): a section through
+    a bed shows the crater and the force network under the projectile."""
+    mid = 0.5 * (st["bounds"][2] + st["bounds"][3])
+    clip = pv.Clip(registrationName=name, Input=source)
+    clip.ClipType = "Plane"
+    clip.ClipType.Origin = [0.0, mid, 0.0]
+    clip.ClipType.Normal = [0.0, 1.0, 0.0]
+    clip.Crinkleclip = 1  # whole grains and whole tubes, not sliced ones
+    clip.Invert = 1
+    return clip
+
+
+def build(streams, st, view, grain_colour="speed", title=None, contact_colour="force", cut=False):
+    """Grains as true-size spheres, contacts as tubes of force-dependent radius coloured by
+    normal force or by the model's branch (Fig. 2), walls translucent, time and contact
+    count annotated. cut: only the near half (y below the middle), a section of a bed."""
     view.UseColorPaletteForBackground = 0
     view.Background = [1.0, 1.0, 1.0]
     view.OrientationAxesVisibility = 0
@@ -152,9 +173,12 @@ def build(streams, st, view, grain_colour="speed", title=None):
     glyph.OrientationArray = ["POINTS", "No orientation array"]
     glyph.GlyphMode = "All Points"
     glyph.GlyphType.Radius = 1.0
-    glyph.GlyphType.ThetaResolution = 40
-    glyph.GlyphType.PhiResolution = 24
-    grep = pv.Show(glyph, view)
+    # A bed has thousands of grains: coarser spheres keep the frame cheap and look the same.
+    many = st.get("ngrains", 0) > 2000
+    glyph.GlyphType.ThetaResolution = 12 if many else 40
+    glyph.GlyphType.PhiResolution = 8 if many else 24
+    shown = _cut(glyph, st, "grains, near half") if cut else glyph
+    grep = pv.Show(shown, view)
     array, comp, bar_title, cmap = GRAIN_COLOURS[grain_colour]
     pv.ColorBy(grep, ("POINTS", array, comp) if comp else ("POINTS", array))
     glut = pv.GetColorTransferFunction(array)
@@ -173,7 +197,7 @@ def build(streams, st, view, grain_colour="speed", title=None):
         hi = lo + 1e-12
     glut.RescaleTransferFunction(lo, hi)
     # Translucent so that the contact tubes, which run from centre to centre, show inside.
-    grep.Opacity = 0.35
+    grep.Opacity = 0.2 if many else 0.35
     grep.Specular = 0.3
     _scalar_bar(glut, view, bar_title, 0.04)
     proxies["grains"] = glyph
@@ -196,15 +220,26 @@ def build(streams, st, view, grain_colour="speed", title=None):
         tube.Radius = 1.0
         tube.NumberofSides = 24
         tube.Capping = 1
-        trep = pv.Show(tube, view)
+        tube.NumberofSides = 8 if many else 24
+        trep = pv.Show(_cut(tube, st, "tubes, near half") if cut else tube, view)
         # Set directly: ColorBy would try to rescale on a frame with no contacts.
-        flut = pv.GetColorTransferFunction("normal_force")
-        trep.ColorArrayName = ["POINTS", "normal_force"]
-        trep.LookupTable = flut
-        flut.ApplyPreset("Inferno (matplotlib)", True)
-        flut.AutomaticRescaleRangeMode = "Never"
-        flut.RescaleTransferFunction(0.0, st["fmax"])
-        _scalar_bar(flut, view, "normal force (N)", 0.81)
+        if contact_colour == "branch":
+            blut = pv.GetColorTransferFunction("branch")
+            trep.ColorArrayName = ["POINTS", "branch"]
+            trep.LookupTable = blut
+            blut.InterpretValuesAsCategories = 1
+            blut.AnnotationsInitialized = 1
+            blut.Annotations = sum(([str(k), b] for k, b in enumerate(BRANCHES)), [])
+            blut.IndexedColors = sum(BRANCH_RGB, [])
+            _scalar_bar(blut, view, "branch (Fig. 2)", 0.81)
+        else:
+            flut = pv.GetColorTransferFunction("normal_force")
+            trep.ColorArrayName = ["POINTS", "normal_force"]
+            trep.LookupTable = flut
+            flut.ApplyPreset("Inferno (matplotlib)", True)
+            flut.AutomaticRescaleRangeMode = "Never"
+            flut.RescaleTransferFunction(0.0, st["fmax"])
+            _scalar_bar(flut, view, "normal force (N)", 0.81)
         proxies["tubes"] = tube
 
         count = pv.PythonAnnotation(registrationName="contact count", Input=c)
@@ -284,7 +319,7 @@ def make_view(size):
     return view
 
 
-def setup(outdir, size, grain_colour="speed", check=None):
+def setup(outdir, size, grain_colour="speed", check=None, contact_colour="force", cut=False):
     """Readers, scan, view, pipeline and camera in one call. check(st) runs before any
     view exists: failing after that makes pvbatch's exit print X errors."""
     streams = open_output(outdir)
@@ -292,7 +327,7 @@ def setup(outdir, size, grain_colour="speed", check=None):
     if check:
         check(st)
     view = make_view(size)
-    build(streams, st, view, grain_colour, case_title(outdir))
+    build(streams, st, view, grain_colour, case_title(outdir), contact_colour, cut)
     fit_camera(view, st["bounds"], size)
     scene = pv.GetAnimationScene()
     scene.UpdateAnimationUsingDataTimeSteps()

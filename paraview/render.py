@@ -2,9 +2,11 @@
 
     xvfb-run -a pvbatch paraview/render.py OUTDIR [--frame K | --time T] [--png FILE]
                                            [--size W H] [--color speed|vz|ke]
+                                           [--contacts force|branch] [--cut]
 
 Grains are true-size spheres coloured by speed, contacts tubes coloured by normal force and
-thickened with it, walls translucent. Default: the last frame, written to OUTDIR/render.png.
+thickened with it (--contacts branch: coloured by the model's branch of Fig. 2), walls
+translucent; --cut shows only the near half (y below the middle): a section through a bed. Default: the last frame, written to OUTDIR/render.png.
 """
 import argparse
 import os
@@ -26,10 +28,14 @@ def main():
     ap.add_argument("--size", type=int, nargs=2, default=[800, 600], metavar=("W", "H"))
     ap.add_argument("--color", choices=sorted(dp.GRAIN_COLOURS), default="speed",
                     help="grain colouring (default speed)")
+    ap.add_argument("--contacts", choices=["force", "branch"], default="force",
+                    help="contact colouring: normal force or the model's branch (default force)")
+    ap.add_argument("--cut", action="store_true", help="only the near half: a section through a bed")
     a = ap.parse_args()
 
     _, st, view, scene = dp.setup(a.outdir, a.size, a.color,
-                                  check=lambda st: dp.pick_frame(st, a.frame, a.time))
+                                  check=lambda st: dp.pick_frame(st, a.frame, a.time),
+                                  contact_colour=a.contacts, cut=a.cut)
     k = dp.pick_frame(st, a.frame, a.time)
     t = st["times"][k]
     dp.show_time(view, scene, t)

@@ -714,6 +714,7 @@ class Simulator {
     };
     closed_parts_.resize(std::max<std::size_t>(closed_parts_.size(), nt));
     for (auto& part : closed_parts_) part.clear();
+#ifdef _OPENMP
     if (nt > 1) {
 #pragma omp parallel num_threads(nt) reduction(min : bad)
       {
@@ -727,7 +728,9 @@ class Simulator {
           for (long i = lo; i < hi; ++i) row(i, closed_parts_[b], bad);
         }
       }
-    } else {
+    } else
+#endif
+    {
       for (long i = 0; i < n; ++i) row(i, closed_parts_[0], bad);
     }
     for (auto& part : closed_parts_)  // thread blocks are contiguous and in order: slot order

@@ -33,12 +33,13 @@ run() {
 }
 # pvbatch on the X server started above. Under load (ctest -j2) XOpenDisplay was seen to
 # fail now and then on a live Xvfb ("bad X server connection ... Aborting", SIGABRT before
-# any rendering): retry those, and only those, a few times.
+# any rendering; or an abort inside vtkXOpenGLRenderWindow::CreateAWindow when several Xvfb
+# servers start at once): retry those, and only those, a few times.
 pvb() {
   local attempt rc
   for attempt in 1 2 3 4 5; do
     pvbatch "$@" 2> "$dir/pvb.err"; rc=$?
-    if [ "$rc" -eq 0 ] || ! grep -q "bad X server connection" "$dir/pvb.err"; then
+    if [ "$rc" -eq 0 ] || ! grep -q -e "bad X server connection" -e "CreateAWindow" "$dir/pvb.err"; then
       cat "$dir/pvb.err" >&2
       return "$rc"
     fi
@@ -79,6 +80,8 @@ run render-early pvb "$pvdir/render.py" "$dir/col" --frame "$early" --png "$dir/
 run render-last pvb "$pvdir/render.py" "$dir/col" --png "$dir/last.png" --size 640 480
 run render-first pvb "$pvdir/render.py" "$dir/col" --frame 0 --png "$dir/first.png"
 run render-dense pvb "$pvdir/render.py" "$dir/dense" --time 3e-4 --png "$dir/dense.png"
+# Contacts coloured by the model's branch, and the near half only (the view of a crater).
+run render-branch pvb "$pvdir/render.py" "$dir/dense" --time 3e-4 --contacts branch --cut --png "$dir/branch.png"
 grep -q " 0 contact(s)" "$dir/render-first.log" || die "render.py: frame 0 of the gap run should have no contact"
 grep -q " [1-9][0-9]* contact(s)" "$dir/render-early.log" || die "render.py: frame $early should have a contact"
 run animate pvb "$pvdir/animate.py" "$dir/col" --every 2 --size 400 300
@@ -141,7 +144,7 @@ def tube_pixels(a):
     return np.mean(c[..., 0] > c[..., 2] + 0.15)
 
 ims = {n: img("%s/%s.png" % (d, n)) for n in
-       ("early", "last", "first", "dense", "c01", "c0w0", "state", "state_committed")}
+       ("early", "last", "first", "dense", "branch", "c01", "c0w0", "state", "state_committed")}
 for f in frames:
     img(f)
 if ims["early"] is not None and ims["last"] is not None:
@@ -160,6 +163,11 @@ for n in ("dense", "state_committed"):
         print("%s: contact-tube pixels %.4f" % (n, share))
         if share < 0.001:
             bad.append("%s.png shows no contact tube (orange-red share %.5f)" % (n, share))
+if ims["branch"] is not None and ims["dense"] is not None:
+    diff = np.abs(ims["branch"] - ims["dense"]).mean()  # same size and frame: another colouring, half the grains
+    print("branch/dense mean abs difference %.4f" % diff)
+    if diff < 0.002:
+        bad.append("the branch-coloured cut render equals the force-coloured one")
 if ims["first"] is not None:
     share = tube_pixels(ims["first"])
     print("first (no contact): contact-tube pixels %.4f" % share)
