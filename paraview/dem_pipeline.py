@@ -142,22 +142,39 @@ BRANCH_RGB = [[0.6, 0.6, 0.6], [0.84, 0.15, 0.16], [0.12, 0.47, 0.71], [0.17, 0.
 
 
 def _cut(source, st, name):
-    """Keep what lies on the near side (y below the middle of the scene): a section through
-    a bed shows the crater and the force network under the projectile."""
+    """Remove the near half (y below the middle of the scene, on the camera's side): the
+    section through a bed shows the crater and the force network under the projectile."""
     mid = 0.5 * (st["bounds"][2] + st["bounds"][3])
     clip = pv.Clip(registrationName=name, Input=source)
     clip.ClipType = "Plane"
     clip.ClipType.Origin = [0.0, mid, 0.0]
     clip.ClipType.Normal = [0.0, 1.0, 0.0]
     clip.Crinkleclip = 1  # whole grains and whole tubes, not sliced ones
-    clip.Invert = 1
+    clip.Invert = 0  # keep y > middle
     return clip
+
+
+def frame_ranges(streams, st, t):
+    """Colour and tube ranges of the frame at time t alone (a still image of a settled bed:
+    the all-frames maxima belong to the rain's first impacts)."""
+    p, c = streams["particles"], streams["contacts"]
+    p.UpdatePipeline(t)
+    pd = p.PointData
+    for key, name, comp in (("speed", "velocity", -1), ("vz", "velocity", 2), ("ke", "kinetic_energy", 0)):
+        r = _range(pd, name, comp)
+        if r:
+            st[key] = list(r)
+    if c is not None:
+        c.UpdatePipeline(t)
+        r = _range(c.CellData, "normal_force") if c.GetDataInformation().GetNumberOfCells() else None
+        if r:
+            st["fmax"] = max(abs(r[0]), abs(r[1])) or 1.0
 
 
 def build(streams, st, view, grain_colour="speed", title=None, contact_colour="force", cut=False):
     """Grains as true-size spheres, contacts as tubes of force-dependent radius coloured by
     normal force or by the model's branch (Fig. 2), walls translucent, time and contact
-    count annotated. cut: only the near half (y below the middle), a section of a bed."""
+    count annotated. cut: the near half removed (y below the middle), a section of a bed."""
     view.UseColorPaletteForBackground = 0
     view.Background = [1.0, 1.0, 1.0]
     view.OrientationAxesVisibility = 0
@@ -319,13 +336,17 @@ def make_view(size):
     return view
 
 
-def setup(outdir, size, grain_colour="speed", check=None, contact_colour="force", cut=False):
+def setup(outdir, size, grain_colour="speed", check=None, contact_colour="force", cut=False,
+          range_frame=None):
     """Readers, scan, view, pipeline and camera in one call. check(st) runs before any
     view exists: failing after that makes pvbatch's exit print X errors."""
     streams = open_output(outdir)
     st = scan(streams)
     if check:
         check(st)
+    if range_frame is not None:  # an index, or a function of st giving one
+        k = range_frame(st) if callable(range_frame) else range_frame
+        frame_ranges(streams, st, st["times"][k])
     view = make_view(size)
     build(streams, st, view, grain_colour, case_title(outdir), contact_colour, cut)
     fit_camera(view, st["bounds"], size)

@@ -2,11 +2,12 @@
 
     xvfb-run -a pvbatch paraview/render.py OUTDIR [--frame K | --time T] [--png FILE]
                                            [--size W H] [--color speed|vz|ke]
-                                           [--contacts force|branch] [--cut]
+                                           [--contacts force|branch] [--cut] [--frame-range]
 
 Grains are true-size spheres coloured by speed, contacts tubes coloured by normal force and
 thickened with it (--contacts branch: coloured by the model's branch of Fig. 2), walls
-translucent; --cut shows only the near half (y below the middle): a section through a bed. Default: the last frame, written to OUTDIR/render.png.
+translucent; --cut removes the near half (y below the middle): a section through a bed.
+Colour ranges are those of the whole run (as in an animation) unless --frame-range. Default: the last frame, written to OUTDIR/render.png.
 """
 import argparse
 import os
@@ -30,12 +31,15 @@ def main():
                     help="grain colouring (default speed)")
     ap.add_argument("--contacts", choices=["force", "branch"], default="force",
                     help="contact colouring: normal force or the model's branch (default force)")
-    ap.add_argument("--cut", action="store_true", help="only the near half: a section through a bed")
+    ap.add_argument("--cut", action="store_true", help="remove the near half: a section through a bed")
+    ap.add_argument("--frame-range", action="store_true",
+                    help="colour ranges of the shown frame only (default: of the whole run)")
     a = ap.parse_args()
 
     _, st, view, scene = dp.setup(a.outdir, a.size, a.color,
                                   check=lambda st: dp.pick_frame(st, a.frame, a.time),
-                                  contact_colour=a.contacts, cut=a.cut)
+                                  contact_colour=a.contacts, cut=a.cut,
+                                  range_frame=(lambda st: dp.pick_frame(st, a.frame, a.time)) if a.frame_range else None)
     k = dp.pick_frame(st, a.frame, a.time)
     t = st["times"][k]
     dp.show_time(view, scene, t)

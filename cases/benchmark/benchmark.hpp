@@ -111,7 +111,8 @@ Result run(const Config& cfg, Progress&& progress) {
   sim.skin = cfg.skin;
   sim.resort_every = cfg.resort_every;
   sim.gravity = Vec3(0, 0, -9.81);
-  sim.walls.push_back(Wall{Vec3::Zero(), Vec3::UnitZ(), 0.5 * bed.box.length().x()});
+  sim.walls.push_back(Wall{0.5 * (bed.box.lo + bed.box.hi).cwiseProduct(Vec3(1, 1, 0)), Vec3::UnitZ(),
+                          0.5 * bed.box.length().x()});  // the floor; its point only places the drawn patch
   add_bed(sim.particles, bed);
 
   Result r;

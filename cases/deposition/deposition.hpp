@@ -107,12 +107,12 @@ Result run(const Config& cfg, Hook&& hook, Progress&& progress) {
   sim.gravity = Vec3(0, 0, -cfg.g);
   sim.resort_every = 20;
   sim.skin = 0.1 * d;
-  sim.walls.push_back(Wall{Vec3::Zero(), Vec3::UnitZ(), 0.5 * W});
+  sim.walls.push_back(Wall{Vec3(0.5 * W, 0.5 * W, 0), Vec3::UnitZ(), 0.5 * W});
   if constexpr (!Periodic) {
-    sim.walls.push_back(Wall{Vec3::Zero(), Vec3::UnitX(), 0.5 * W});
-    sim.walls.push_back(Wall{Vec3::Zero(), Vec3::UnitY(), 0.5 * W});
-    sim.walls.push_back(Wall{Vec3(W, W, 0), -Vec3::UnitX(), 0.5 * W});
-    sim.walls.push_back(Wall{Vec3(W, W, 0), -Vec3::UnitY(), 0.5 * W});
+    sim.walls.push_back(Wall{Vec3(0, 0.5 * W, 0.5 * W), Vec3::UnitX(), 0.5 * W});
+    sim.walls.push_back(Wall{Vec3(0.5 * W, 0, 0.5 * W), Vec3::UnitY(), 0.5 * W});
+    sim.walls.push_back(Wall{Vec3(W, 0.5 * W, 0.5 * W), -Vec3::UnitX(), 0.5 * W});
+    sim.walls.push_back(Wall{Vec3(0.5 * W, W, 0.5 * W), -Vec3::UnitY(), 0.5 * W});
   }
   std::mt19937_64 rng(static_cast<std::uint64_t>(cfg.seed));
   std::uniform_real_distribution<double> sym(-1.0, 1.0);

@@ -113,7 +113,8 @@ Result run(const Config& cfg, Hook&& hook, Progress&& progress) {
   d_mean /= bed.grains.size();
   sim.skin = 0.1 * d_mean;
   sim.resort_every = 20;
-  sim.walls.push_back(Wall{Vec3::Zero(), Vec3::UnitZ(), 0.5 * bed.box.length().x()});
+  sim.walls.push_back(Wall{0.5 * (bed.box.lo + bed.box.hi).cwiseProduct(Vec3(1, 1, 0)), Vec3::UnitZ(),
+                          0.5 * bed.box.length().x()});  // the floor; its point only places the drawn patch
   add_bed(sim.particles, bed);
   Result res;
   res.grains = bed.grains.size();
