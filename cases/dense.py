@@ -10,6 +10,7 @@ a settled bed over a sweep of drop heights.
 2. A bed for the impacts, deposited once (viscoelastic, so that every model starts from the
    same grains), then impact-<model> for every model and drop height: penetration against
    time, and final depth d against the total drop H = h + d (the projectile's whole fall).
+3. A rest test: a small bed per model with a criterion a thousand times stricter.
 Writes CSV + PNG and OUT/report.md (a section of the reproduction's report). cases/reproduce.py
 runs this too.
 """
@@ -32,7 +33,7 @@ MODELS = ["viscoelastic", "walton", "pournin", "pournin_gross"]
 COLOR = {"viscoelastic": "tab:blue", "walton": "tab:orange", "pournin": "tab:green", "pournin_gross": "tab:red"}
 LABEL = {"viscoelastic": "viscoelastic", "walton": "Walton-Braun", "pournin": "paper's model, printed",
          "pournin_gross": "paper's model, gross"}
-HEIGHTS = [0.005, 0.02, 0.05, 0.1, 0.2]  # drop heights (m): impact speeds 0.31 .. 2.0 m/s
+HEIGHTS = [0.01, 0.05, 0.2]  # drop heights (m): impact speeds 0.44, 0.99, 1.98 m/s
 
 
 REUSE = False  # --reuse: keep the runs already in OUT/runs
@@ -76,6 +77,9 @@ def main(argv=None):
     ap.add_argument("--bed-width", type=float, default=0.016, help="impact bed: periodic side (m)")
     ap.add_argument("--diameter", type=float, default=0.004, help="projectile diameter (m), steel")
     ap.add_argument("--heights", type=float, nargs="+", default=HEIGHTS)
+    ap.add_argument("--rest-grains", type=int, default=500, help="the rest test's bed")
+    ap.add_argument("--rest-ke", type=float, default=1e-9, help="the rest test's criterion, of N m g d")
+    ap.add_argument("--rest-time", type=float, default=0.5, help="the rest test's longest run (s)")
     ap.add_argument("--jobs", type=int, default=os.cpu_count() or 2)
     ap.add_argument("--vtk", action="store_true", help="ParaView frames of one impact per reading")
     ap.add_argument("--reuse", action="store_true", help="keep runs already done in OUT/runs (their summary)")
@@ -227,9 +231,56 @@ def main(argv=None):
         report.append(f"| {LABEL[r[0]]} | {r[1]:g} | {r[2]:.2f} | {1e3 * r[3]:.2f} | {1e3 * r[4]:.2f} | {r[5]:.4f} | "
                       f"{st} | {r[7]:.3f} | {r[8]:.1e} | {r[9]:.0f} |")
     report.append("")
+
+    # 3. Does a bed come to rest? The criterion above (1e-5 N m g d) is met by every model: in a
+    # bed, Coulomb friction does most of the dissipating. A thousand times stricter, on a smaller
+    # bed, tells a bed that keeps cycling (the printed model's resting contacts, Fig. 6) from
+    # one that stops.
+    rest = {}
+    with cf.ThreadPoolExecutor(max_workers=a.jobs) as pool:
+        jobs = {m: pool.submit(run, exe("deposition", m),
+                               ["--grains", str(a.rest_grains), "--width", "0.008", "--settle-ke", str(a.rest_ke),
+                                "--max-time", str(a.rest_time)], os.path.join(runs, f"rest_{m}")) for m in MODELS}
+        for m, j in jobs.items():
+            rest[m] = j.result()
+    rows = []
+    fig, ax = plt.subplots(figsize=(7, 4.5))
+    for m in MODELS:
+        s, err = rest[m]
+        if s is None:
+            rows.append([m, "error", err])
+            continue
+        ke = read_csv(os.path.join(runs, f"rest_{m}", "kinetic_energy.csv"))
+        scale = s["kinetic_energy"] / s["kinetic_energy_over_N_m_g_d"]
+        ax.semilogy([float(r["time"]) for r in ke], [float(r["kinetic_energy"]) / scale for r in ke],
+                    color=COLOR[m], label=LABEL[m])
+        rows.append([m, s["settled"], s["settling_time"], s["end_time"], s["kinetic_energy_over_N_m_g_d"],
+                     s["wall_seconds"]])
+    ax.axhline(a.rest_ke, color="k", ls=":", lw=1, label="at rest below")
+    ax.set_xlabel("time (s)")
+    ax.set_ylabel("kinetic energy / (N m g d)")
+    ax.set_title(f"{a.rest_grains} grains: do they come to rest?")
+    ax.legend(fontsize=8)
+    fig.tight_layout()
+    fig.savefig(os.path.join(out, "rest_ke.png"), dpi=120)
+    plt.close(fig)
+    write_csv(os.path.join(out, "rest.csv"), ["model", "at_rest", "time", "end_time", "ke_over_Nmgd", "wall_seconds"], rows)
+    report += ["## Dense scenes: does the bed come to rest?", "",
+               f"Every model meets the settling criterion above; a stricter one tells more: `deposition-<model> "
+               f"--grains {a.rest_grains} --width 0.008 --settle-ke {a.rest_ke:g} --max-time {a.rest_time:g}` "
+               "(same contact parameters).", "", "![rest](rest_ke.png)", "",
+               "| model | kinetic energy below the criterion | at t (s) | KE / (N m g d) at the end | wall time (s) |",
+               "|---|---|---|---|---|"]
+    for r in rows:
+        if r[1] == "error":
+            report.append(f"| {LABEL[r[0]]} | error: {r[2]} | | | |")
+            continue
+        report.append(f"| {LABEL[r[0]]} | {'yes' if r[1] else 'no'} | "
+                      f"{f'{r[2]:.3f}' if r[1] else f'not by {r[3]:.2f}'} | {r[4]:.2g} | {r[5]:.0f} |")
+    report.append("")
     with open(os.path.join(out, "report.md"), "w") as f:
         f.write("\n".join(report))
-    print(f"wrote {out}/report.md, deposition_ke.png, impact_depth.png ({len(MODELS) + 1 + len(imp)} runs, "
+    print(f"wrote {out}/report.md, deposition_ke.png, impact_depth.png, rest_ke.png ({2 * len(MODELS) + 1 + len(imp)} runs, "
           f"{time.time() - t0:.0f} s)")
     return report
 

@@ -268,11 +268,20 @@ struct CellGrid {
                                       " m reaches around the periodic box along " + std::string(1, "xyz"[a]) +
                                       ": the box must be wider than 2 (R + R_grains + skin) plus a cell");
     }
+    // The images a pair can be seen through: shifts along the periodic axes only (along the
+    // others the box length means nothing: a grain near the floor shifted by it could land on
+    // a projectile above the bed).
+    std::vector<std::uint8_t> shifts;
+    for (int sz = -1; sz <= 1; ++sz)
+      for (int sy = -1; sy <= 1; ++sy)
+        for (int sx = -1; sx <= 1; ++sx)
+          if ((sx == 0 || q.periodic[0]) && (sy == 0 || q.periodic[1]) && (sz == 0 || q.periodic[2]))
+            shifts.push_back(static_cast<std::uint8_t>((sx + 1) + 3 * (sy + 1) + 9 * (sz + 1)));
     auto large_pairs = [&](std::size_t i, auto&& add) {  // brute force over the large grains
       for (std::uint32_t L_k : g.large) {
         if (p.id[L_k] <= p.id[i]) continue;
         if (!images) { if (within(i, L_k, no_image)) add(L_k, no_image); continue; }
-        for (std::uint8_t im = 0; im < 27; ++im)
+        for (std::uint8_t im : shifts)
           if (within(i, L_k, im)) { add(L_k, im); break; }  // at most one image is in reach
       }
     };

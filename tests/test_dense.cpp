@@ -161,6 +161,28 @@ BOOST_AUTO_TEST_CASE(periodic_grid_and_resorting_change_only_round_off) {
   same_contacts_as_all_pairs<Pournin, Periodic>(1, 1e-13, 1e-12);
 }
 
+// A large grain just above a layer whose box is short along the closed axis z: shifted by the
+// box height, the layer's grains would overlap it; along a closed axis there is no image, so
+// neither policy may see a contact (the cell grid once did, for large grains only: a projectile
+// dropped on a bed whose file gave zhi just above the surface "went through" a floor grain).
+template <class N>
+std::size_t contacts_under_a_large_grain() {
+  Simulator<Walton, Periodic<N>> sim(Walton::Params::calibrate(spec()), 1e-6);
+  const double R0 = 1e-3, L = 20 * R0, Lz = 20 * R0;
+  sim.box.lo = Vec3::Zero();
+  sim.box.hi = Vec3(L, L, Lz);
+  for (int k = 0; k < 81; ++k)  // 9 x 9 grains on the floor, 2.2 R0 apart: none touch
+    sim.particles.add(Vec3((k % 9 + 0.5) * L / 9, (k / 9 + 0.5) * L / 9, R0), R0, 1e-5, Vec3::Zero());
+  // Its lowest point half a radius below the top of the layer's z-image (R0 + Lz + R0).
+  sim.particles.add(Vec3(0.5 * L, 0.5 * L, Lz + 2 * R0 + 4 * R0 - 0.5 * R0), 4 * R0, 1e-3, Vec3::Zero());
+  sim.step();
+  return sim.pair_contact_count();
+}
+BOOST_AUTO_TEST_CASE(large_grains_see_no_image_along_a_closed_axis) {
+  BOOST_CHECK_EQUAL(contacts_under_a_large_grain<AllPairs>(), 0u);
+  BOOST_CHECK_EQUAL(contacts_under_a_large_grain<CellGrid>(), 0u);
+}
+
 // A contact across the periodic boundary behaves as one inside the box: two grains that meet
 // across x = L collide exactly as the same two grains meeting in the middle of the box.
 struct Gas : SceneTraits {
