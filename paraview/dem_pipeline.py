@@ -144,13 +144,16 @@ BRANCH_RGB = [[0.6, 0.6, 0.6], [0.84, 0.15, 0.16], [0.12, 0.47, 0.71], [0.17, 0.
 def _cut(source, st, name):
     """Remove the near half (y below the middle of the scene, on the camera's side): the
     section through a bed shows the crater and the force network under the projectile."""
-    mid = 0.5 * (st["bounds"][2] + st["bounds"][3])
+    # Applied to the grain centres and the contact lines before they become spheres and
+    # tubes, so that what is kept is whole; a grain radius in front of the middle, so that a
+    # projectile centred there stays.
+    mid = 0.5 * (st["bounds"][2] + st["bounds"][3]) - st["rmin"]
     clip = pv.Clip(registrationName=name, Input=source)
     clip.ClipType = "Plane"
     clip.ClipType.Origin = [0.0, mid, 0.0]
     clip.ClipType.Normal = [0.0, 1.0, 0.0]
-    clip.Crinkleclip = 1  # whole grains and whole tubes, not sliced ones
-    clip.Invert = 0  # keep y > middle
+    clip.Crinkleclip = 1  # whole cells (vertices, lines)
+    clip.Invert = 0  # keep y > the plane
     return clip
 
 
@@ -184,7 +187,8 @@ def build(streams, st, view, grain_colour="speed", title=None, contact_colour="f
     # Grains. The sphere source has radius 1 and scale factor 1, so every sphere's radius
     # is exactly the grain's 'radius'.
     p = streams["particles"]
-    glyph = pv.Glyph(registrationName="grains", Input=p, GlyphType="Sphere")
+    glyph = pv.Glyph(registrationName="grains", Input=_cut(p, st, "grains, far half") if cut else p,
+                     GlyphType="Sphere")
     glyph.ScaleArray = ["POINTS", "radius"]
     glyph.ScaleFactor = 1.0
     glyph.OrientationArray = ["POINTS", "No orientation array"]
@@ -194,8 +198,7 @@ def build(streams, st, view, grain_colour="speed", title=None, contact_colour="f
     many = st.get("ngrains", 0) > 2000
     glyph.GlyphType.ThetaResolution = 12 if many else 40
     glyph.GlyphType.PhiResolution = 8 if many else 24
-    shown = _cut(glyph, st, "grains, near half") if cut else glyph
-    grep = pv.Show(shown, view)
+    grep = pv.Show(glyph, view)
     array, comp, bar_title, cmap = GRAIN_COLOURS[grain_colour]
     pv.ColorBy(grep, ("POINTS", array, comp) if comp else ("POINTS", array))
     glut = pv.GetColorTransferFunction(array)
@@ -219,6 +222,27 @@ def build(streams, st, view, grain_colour="speed", title=None, contact_colour="f
     _scalar_bar(glut, view, bar_title, 0.04)
     proxies["grains"] = glyph
 
+    # A projectile (grains over twice the smallest radius, when the sizes differ that much) is
+    # drawn solid, in steel grey: translucent and pale once slow, it would vanish in a bed.
+    if st["rmax"] > 2.5 * st["rmin"]:
+        big = pv.Threshold(registrationName="large grains", Input=p)
+        big.Scalars = ["POINTS", "radius"]
+        big.LowerThreshold = 2.0 * st["rmin"]
+        big.UpperThreshold = 1e30
+        bglyph = pv.Glyph(registrationName="large grain spheres", Input=big, GlyphType="Sphere")
+        bglyph.ScaleArray = ["POINTS", "radius"]
+        bglyph.ScaleFactor = 1.0
+        bglyph.OrientationArray = ["POINTS", "No orientation array"]
+        bglyph.GlyphMode = "All Points"
+        bglyph.GlyphType.Radius = 1.0
+        bglyph.GlyphType.ThetaResolution = 40
+        bglyph.GlyphType.PhiResolution = 24
+        brep = pv.Show(bglyph, view)
+        brep.ColorArrayName = ["POINTS", ""]
+        brep.AmbientColor = brep.DiffuseColor = [0.45, 0.47, 0.5]
+        brep.Specular = 0.6
+        proxies["large grains"] = bglyph
+
     # Contacts. Tube's "By Scalar" radius is normalised by each frame's own force range
     # (and degenerates with one contact), so the radius is computed here against the
     # all-frames maximum and applied with "By Absolute Scalar".
@@ -226,7 +250,8 @@ def build(streams, st, view, grain_colour="speed", title=None, contact_colour="f
     if c is not None:
         c2p = pv.CellDatatoPointData(registrationName="contact point data", Input=c)
         c2p.PassCellData = 1
-        surf = pv.ExtractSurface(registrationName="contact lines", Input=c2p)
+        surf = pv.ExtractSurface(registrationName="contact lines",
+                                 Input=_cut(c2p, st, "contacts, far half") if cut else c2p)
         r0, r1 = 0.12 * st["rmin"], 0.45 * st["rmin"]
         calc = pv.Calculator(registrationName="tube radius", Input=surf)
         calc.ResultArrayName = "tube_radius"
@@ -238,7 +263,7 @@ def build(streams, st, view, grain_colour="speed", title=None, contact_colour="f
         tube.NumberofSides = 24
         tube.Capping = 1
         tube.NumberofSides = 8 if many else 24
-        trep = pv.Show(_cut(tube, st, "tubes, near half") if cut else tube, view)
+        trep = pv.Show(tube, view)
         # Set directly: ColorBy would try to rescale on a frame with no contacts.
         if contact_colour == "branch":
             blut = pv.GetColorTransferFunction("branch")
