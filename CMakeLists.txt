@@ -1,5 +1,5 @@
 cmake_minimum_required(VERSION 3.20)
-project(granular_dem LANGUAGES CXX)
+project(granular_dem VERSION 0.1.0 LANGUAGES C CXX)  # C: FindHDF5 probes with a C compiler
 
 set(CMAKE_CXX_STANDARD 20)
 set(CMAKE_CXX_STANDARD_REQUIRED ON)
@@ -17,12 +17,21 @@ if(DEM_NATIVE)
   add_compile_options(-march=native)
 endif()
 add_compile_options(-Wall -Wextra -Wpedantic)
+# AddressSanitizer + UndefinedBehaviorSanitizer (issue 10): -DDEM_SANITIZE=ON, in its own build
+# folder; .ci/run runs the fast suites this way. Any report aborts the test.
+option(DEM_SANITIZE "build with -fsanitize=address,undefined" OFF)
+if(DEM_SANITIZE)
+  add_compile_options(-fsanitize=address,undefined -fno-sanitize-recover=all -fno-omit-frame-pointer)
+  add_link_options(-fsanitize=address,undefined)
+endif()
 set(CMAKE_RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/bin)
 
 find_package(Eigen3 3.3 REQUIRED NO_MODULE)
 find_package(Boost 1.74 REQUIRED COMPONENTS program_options unit_test_framework)
 find_package(OpenMP REQUIRED)
 find_package(nlohmann_json 3 REQUIRED)
+# Restart files (src/restart.hpp): HDF5's C library, Debian's libhdf5-dev.
+find_package(HDF5 REQUIRED COMPONENTS C)
 # VTK: Debian's libvtk9-dev, or the VTK that ParaView ships (paraview-dev). The two exclude
 # each other on Debian 12 (python3-paraview, which pvbatch needs, conflicts with the python of
 # libvtk9-dev), so a machine that runs the ParaView scripts builds against ParaView's VTK.
@@ -40,10 +49,37 @@ target_include_directories(dem_vtk PUBLIC ${CMAKE_SOURCE_DIR})
 target_link_libraries(dem_vtk PUBLIC Eigen3::Eigen PRIVATE ${VTK_LIBRARIES})
 vtk_module_autoinit(TARGETS dem_vtk MODULES ${VTK_LIBRARIES})
 
+# Provenance (src/build_info.hpp): version and git commit at configure time, one small object
+# file, so a new commit relinks the binaries instead of recompiling them. CMake configures again
+# when git's HEAD moves.
+set(DEM_GIT_COMMIT unknown)
+set(DEM_GIT_DIRTY false)
+find_package(Git QUIET)
+if(GIT_FOUND)
+  execute_process(COMMAND ${GIT_EXECUTABLE} rev-parse HEAD WORKING_DIRECTORY ${CMAKE_SOURCE_DIR}
+                  OUTPUT_VARIABLE git_head OUTPUT_STRIP_TRAILING_WHITESPACE RESULT_VARIABLE git_rc ERROR_QUIET)
+  if(git_rc EQUAL 0)
+    set(DEM_GIT_COMMIT ${git_head})
+    execute_process(COMMAND ${GIT_EXECUTABLE} status --porcelain --untracked-files=no WORKING_DIRECTORY ${CMAKE_SOURCE_DIR}
+                    OUTPUT_VARIABLE git_status OUTPUT_STRIP_TRAILING_WHITESPACE ERROR_QUIET)
+    if(NOT git_status STREQUAL "")
+      set(DEM_GIT_DIRTY true)
+    endif()
+    execute_process(COMMAND ${GIT_EXECUTABLE} rev-parse --absolute-git-dir WORKING_DIRECTORY ${CMAKE_SOURCE_DIR}
+                    OUTPUT_VARIABLE git_dir OUTPUT_STRIP_TRAILING_WHITESPACE ERROR_QUIET)
+    if(EXISTS ${git_dir}/logs/HEAD)
+      set_property(DIRECTORY APPEND PROPERTY CMAKE_CONFIGURE_DEPENDS ${git_dir}/logs/HEAD)
+    endif()
+  endif()
+endif()
+configure_file(src/build_info.cpp.in ${CMAKE_BINARY_DIR}/generated/build_info.cpp @ONLY)
+add_library(dem_build_info STATIC ${CMAKE_BINARY_DIR}/generated/build_info.cpp)
+target_include_directories(dem_build_info PUBLIC ${CMAKE_SOURCE_DIR})
+
 add_library(dem_engine INTERFACE)
-target_include_directories(dem_engine INTERFACE ${CMAKE_SOURCE_DIR})
+target_include_directories(dem_engine INTERFACE ${CMAKE_SOURCE_DIR} ${HDF5_INCLUDE_DIRS})
 target_link_libraries(dem_engine INTERFACE Eigen3::Eigen Boost::program_options
-                      nlohmann_json::nlohmann_json OpenMP::OpenMP_CXX dem_vtk)
+                      nlohmann_json::nlohmann_json OpenMP::OpenMP_CXX dem_vtk dem_build_info ${HDF5_C_LIBRARIES})
 
 # --- One binary per (case, model): build/bin/<case>-<model> --------------------------------
 # A model: "<header name>:<class>" in models/. A case: a folder of cases/ with main.cpp.

@@ -41,7 +41,7 @@ V0, TC, EN, ALPHA = -0.2, 1e-4, 0.9, 0.5  # the paper's column defaults
 def run(binary, args, out):
     """Run one case binary into folder `out`; return its summary and stderr."""
     os.makedirs(out, exist_ok=True)
-    p = subprocess.run([binary] + args + ["--out", out], capture_output=True, text=True)
+    p = subprocess.run([binary] + args + ["--out", out, "--overwrite"], capture_output=True, text=True)
     if p.returncode != 0:
         return None, p.stderr.strip()
     with open(os.path.join(out, "summary.json")) as f:

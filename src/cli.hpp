@@ -11,11 +11,14 @@
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
+#include <functional>
+#include <sstream>
 #include <algorithm>
 #include <iostream>
 #include <string>
 
 #include "../models/common.hpp"
+#include "simulator.hpp"
 #include "vtk_output.hpp"
 
 namespace dem::cli {
@@ -72,29 +75,173 @@ inline nlohmann::json spec_json(const ContactSpec& s, bool tangential) {
   return j;
 }
 
-// Parse; returns false when --help was asked (usage printed).
-inline bool parse(int argc, char** argv, const po::options_description& d) {
-  po::variables_map vm;
-  po::store(po::parse_command_line(argc, argv, d), vm);
+// --- Options from the command line and config files (issue 10) ----------------------------
+// Sources in priority order: the command line, then --config FILE (Boost.Program_options' INI
+// syntax, `key = value`, the long option names), then (on --restart) the configuration stored
+// in the restart file. Each source is stored option by option, so a bad value is reported with
+// its key and the source; a key given twice in one source is refused (across sources the
+// earlier one wins: the command line overrides the file).
+
+// A run that stops before its end with an exit status of its own (limits, signals).
+struct Stop {
+  int status;
+  std::string message;
+};
+// Exit statuses (README, "Robust runs").
+inline constexpr int exit_bad_input = 2, exit_failure = 3, exit_limit = 4;
+// Said after a run failure's diagnosis: where the last frame and the state were written.
+inline std::string& failure_note() {
+  static std::string note;
+  return note;
+}
+
+inline std::string value_text(const boost::any& a) {
+  char buf[64];
+  if (const double* d = boost::any_cast<double>(&a)) { std::snprintf(buf, sizeof buf, "%.17g", *d); return buf; }
+  if (const int* i = boost::any_cast<int>(&a)) return std::to_string(*i);
+  if (const long* l = boost::any_cast<long>(&a)) return std::to_string(*l);
+  if (const unsigned* u = boost::any_cast<unsigned>(&a)) return std::to_string(*u);
+  if (const unsigned long* u = boost::any_cast<unsigned long>(&a)) return std::to_string(*u);
+  if (const bool* b = boost::any_cast<bool>(&a)) return *b ? "true" : "false";
+  if (const std::string* s = boost::any_cast<std::string>(&a)) return *s;
+  throw std::logic_error("an option of a type the config writer does not know");
+}
+
+// The options that steer a run but not its physics: they may differ between a run and its
+// restart.
+inline bool run_control_key(const std::string& k) {
+  static const char* keys[] = {"config", "restart", "overwrite", "checkpoint-every", "max-steps",
+                               "max-wall-seconds", "quiet", "threads", "help"};
+  return std::find_if(std::begin(keys), std::end(keys), [&](const char* x) { return k == x; }) != std::end(keys);
+}
+
+// Every option with its value, as a config file that reproduces the run (--config FILE).
+inline std::string resolved_config(const po::options_description& d, const po::variables_map& vm) {
+  std::ostringstream s;
+  for (const auto& o : d.options()) {
+    const std::string& k = o->long_name();
+    if (k == "help" || k == "config" || k == "restart" || k == "overwrite") continue;
+    if (vm.count(k)) s << k << " = " << value_text(vm[k].value()) << "\n";
+    else s << "# " << k << " not set: " << o->description() << "\n";
+  }
+  return s.str();
+}
+
+inline void store_source(const po::parsed_options& parsed, const po::options_description& d,
+                         po::variables_map& vm, const std::string& where) {
+  std::vector<std::string> seen;
+  for (const auto& o : parsed.options) {
+    const std::string& key = o.string_key;
+    if (key.empty())
+      throw ParameterError("'" + (o.original_tokens.empty() ? std::string() : o.original_tokens[0]) +
+                           "' is not an option" + where + ": allowed --key value pairs (see --help)");
+    if (std::find(seen.begin(), seen.end(), key) != seen.end())
+      throw ParameterError("--" + key + " is given twice" + where + ": allowed once (the command line overrides --config)");
+    seen.push_back(key);
+    po::parsed_options one(&d);
+    one.options.push_back(o);
+    try {
+      po::store(one, vm);
+    } catch (const po::error&) {
+      const std::string v = o.value.empty() ? std::string() : o.value[0];
+      const auto* od = d.find_nothrow(key, false);
+      const bool flag = od && od->semantic()->max_tokens() == 0;
+      const std::string allowed = flag ? "true or false" : od ? od->description() : "see --help";
+      if (v.empty()) throw ParameterError("--" + key + " has no value" + where + ": allowed " + allowed);
+      throw ParameterError("--" + key + " = " + v + " is malformed" + where + ": allowed " + allowed);
+    }
+  }
+}
+
+// A config file as a source of options.
+inline po::parsed_options parse_config_text(const std::string& text, const po::options_description& d,
+                                            const std::string& where) {
+  std::istringstream in(text);
+  try {
+    return po::parse_config_file(in, d, false);
+  } catch (const po::unknown_option& e) {
+    throw ParameterError(e.get_option_name() + " is unknown" + where + ": allowed the options of --help");
+  } catch (const po::error& e) {
+    throw ParameterError(std::string(e.what()) + where + ": allowed `key = value` lines of the options of --help, # comments");
+  }
+}
+
+inline std::string read_text_file(const std::string& file, const char* option) {
+  std::ifstream f(file, std::ios::binary);
+  if (!f || std::filesystem::is_directory(file))
+    throw ParameterError(std::string(option) + " = " + file + " cannot be read: allowed a readable file");
+  std::ostringstream s;
+  s << f.rdbuf();
+  return s.str();
+}
+
+// Command line, then --config FILE, then `extra` (a restart file's configuration, lowest).
+// Returns false when --help was asked (usage printed). --dt, where a case has it, must be > 0
+// when given (omitting it selects the case's default).
+inline bool parse(int argc, char** argv, po::options_description& d, po::variables_map& vm,
+                  const std::function<std::string(const po::variables_map&)>& extra = {}) {
+  if (!d.find_nothrow("config", false))
+    d.add_options()("config", po::value<std::string>(), "read options from FILE (INI: key = value; the command line overrides it)");
+  po::parsed_options cl(&d);
+  try {
+    cl = po::command_line_parser(argc, argv).options(d).run();
+  } catch (const po::unknown_option& e) {
+    throw ParameterError(e.get_option_name() + " is unknown: allowed the options of --help");
+  } catch (const po::invalid_command_line_syntax& e) {
+    const std::string name = e.get_option_name();
+    const auto* od = d.find_nothrow(name.substr(std::min(name.find_first_not_of('-'), name.size())), false);
+    throw ParameterError(name + " has no value: allowed " + (od ? od->description() : std::string("see --help")));
+  } catch (const po::error& e) {
+    throw ParameterError(std::string(e.what()) + ": allowed the options of --help");
+  }
+  store_source(cl, d, vm, "");
   if (vm.count("help")) {
     std::cout << d << "\n";
     return false;
   }
+  if (vm.count("config")) {
+    const std::string file = vm["config"].as<std::string>();
+    const std::string where = " in --config " + file;
+    const po::parsed_options cf = parse_config_text(read_text_file(file, "--config"), d, where);
+    for (const auto& o : cf.options)
+      if (o.string_key == "config" || o.string_key == "restart")
+        throw ParameterError("--" + o.string_key + where + " is not allowed in a config file: allowed on the command line only");
+    store_source(cf, d, vm, where);
+  }
+  if (extra) {
+    const std::string text = extra(vm);
+    if (!text.empty()) store_source(parse_config_text(text, d, " in the restart file"), d, vm, " in the restart file");
+  }
   po::notify(vm);
+  if (vm.count("dt") && !vm["dt"].defaulted()) {
+    const double dt = vm["dt"].as<double>();
+    require(std::isfinite(dt) && dt > 0, "--dt", dt, "dt > 0 (s); leave --dt out for the case's default, a fraction of t_c");
+  }
   return true;
 }
+inline bool parse(int argc, char** argv, po::options_description& d) {
+  po::variables_map vm;
+  return parse(argc, argv, d, vm);
+}
 
-// Run a case body, turning every failure into one line on stderr and exit status 2.
+// Run a case body, turning every failure into one line on stderr: bad input, exit status 2;
+// a run that failed (diagnosis), 3; a run stopped by a limit or a signal, its own status.
 template <class Body>
 int run(Body&& body) {
   try {
     return body();
+  } catch (const Stop& s) {
+    std::cerr << s.message << "\n";
+    return s.status;
+  } catch (const RunFailure& e) {
+    std::cerr << "error: " << e.what() << failure_note() << "\n";
+    return exit_failure;
   } catch (const po::error& e) {
     std::cerr << "error: " << e.what() << " (see --help)\n";
   } catch (const std::exception& e) {
     std::cerr << "error: " << e.what() << "\n";
   }
-  return 2;
+  return exit_bad_input;
 }
 
 // Output folder: created if missing; files inside are replaced one by one, never wiped.

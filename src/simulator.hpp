@@ -26,6 +26,7 @@
 #include <algorithm>
 #include <array>
 #include <cstdint>
+#include <functional>
 #include <limits>
 #include <stdexcept>
 #include <string>
@@ -128,6 +129,12 @@ template <class M, bool Books>
   requires requires { typename M::template variant<Books>; }
 struct model_variant<M, Books> { using type = typename M::template variant<Books>; };
 
+// A run that cannot go on (non-finite state, grains through each other): distinct from bad
+// input, so that a case can exit with its own status after writing what it can (issue 10).
+struct RunFailure : std::runtime_error {
+  using std::runtime_error::runtime_error;
+};
+
 template <class ModelArg, class Scene, class Integrator = VelocityVerlet>
 class Simulator {
  public:
@@ -226,8 +233,115 @@ class Simulator {
     return true;
   }
   void require_finite() const {
-    if (!finite()) throw std::runtime_error("the simulation became non-finite at t = " + fmt(time) + " s");
+    if (!finite()) fail(nonfinite_diagnosis());
   }
+
+  // --- robust runs (issue 10): failure hook, diagnosis, restart state ----------------------
+  // Called just before a failure is thrown, with the simulator still alive (a case's hook
+  // writes a last frame and the state there).
+  std::function<void()> on_failure;
+  [[noreturn]] void fail(const std::string& what) const {
+    if (on_failure) on_failure();
+    throw RunFailure(what);
+  }
+  // The first grain whose position, velocity or spin is not finite, and its contacts.
+  std::string nonfinite_diagnosis() const {
+    const Particles& p = particles;
+    for (std::size_t k = 0; k < p.size(); ++k) {
+      const char* what = !p.x[k].allFinite() ? "position" : !p.v[k].allFinite() ? "velocity"
+                         : !p.w[k].allFinite() ? "spin" : nullptr;
+      if (!what) continue;
+      std::string s = "the simulation became non-finite at step " + std::to_string(steps) + ", t = " + fmt(time) +
+                      " s: " + what + " of grain " + std::to_string(p.id[k]);
+      for (const Record& c : pair_contacts())
+        if (c.i == k || c.j == k) {
+          s += "; contact with grain " + std::to_string(p.id[c.i == k ? c.j : c.i]) + ", " + branch_of(c);
+          break;
+        }
+      for (const Record& c : wall_contacts())
+        if (c.i == k) { s += "; contact with wall " + std::to_string(c.j) + ", " + branch_of(c); break; }
+      return s;
+    }
+    return "the simulation became non-finite at step " + std::to_string(steps) + ", t = " + fmt(time) + " s";
+  }
+  // The model's branch of a contact (hysteretic laws), for diagnoses.
+  static std::string branch_of(const Record& c) {
+    std::string s = "model " + std::string(Model::name);
+    Model::output(c.normal, [&](const char* name, double v, bool) {
+      if (std::string(name) == "branch") s += " branch " + std::to_string(static_cast<int>(v));
+    });
+    return s;
+  }
+  // Every member that the next step reads, named, for restart files: ar(name, member) is
+  // called on each (the same list saves and loads, so neither can forget one). What is not
+  // here is rebuilt: the scatter plan, the record views, the scratch sums.
+  template <class Archive>
+  void visit_state(Archive& ar) {
+    Particles& p = particles;
+    ar("particles/x", p.x); ar("particles/v", p.v); ar("particles/w", p.w);
+    ar("particles/f", p.f); ar("particles/t", p.t);
+    ar("particles/R", p.R); ar("particles/m", p.m); ar("particles/I", p.I);
+    ar("particles/inv_m", p.inv_m); ar("particles/inv_I", p.inv_I); ar("particles/id", p.id);
+    ar("particles/v_old", p.v_old); ar("particles/w_old", p.w_old);
+    ar("particles/v_rate", p.v_rate); ar("particles/w_rate", p.w_rate);
+    ar("particles/x_build", p.x_build);
+    ar("walls", walls);
+    ar("sim/gravity", gravity); ar("sim/params", params); ar("sim/wall_params", wall_params);
+    ar("sim/box", box); ar("sim/skin", skin); ar("sim/resort_every", resort_every);
+    ar("sim/dt", dt); ar("sim/time", time); ar("sim/steps", steps);
+    ar("sim/closed_work", closed_work_); ar("sim/gravity_work", gravity_work_);
+    ar("sim/spring_dt", spring_dt_); ar("sim/moved2", moved2_); ar("sim/builds", builds_);
+    ar("sim/restart_pending", restart_);
+    for (auto [name, t] : {std::pair{"pairs", &pairs_}, std::pair{"wall_contacts", &walls_}}) {
+      const std::string g = std::string(name) + "/";
+      ar(g + "row", t->rows.row); ar(g + "other", t->rows.other); ar(g + "image", t->rows.image);
+      ar(g + "records", t->rec); ar(g + "on", t->on); ar(g + "exchange", t->out);
+      ar(g + "col", t->col); ar(g + "col_slot", t->col_slot);
+    }
+    if constexpr (Archive::loading) {  // derived data: rebuilt at the next step
+      plan_ok_ = false;
+      plan_threads_ = 0;
+      where_.clear();
+      pair_view_ok_ = wall_view_ok_ = false;
+      closed_pairs_.clear();
+      closed_walls_.clear();
+      check_loaded();
+    }
+  }
+  // A loaded state must be self-consistent before a loop indexes with it (a file that passed
+  // its checksum was written by us, but be strict: no out-of-bounds read on any input).
+  void check_loaded() const {
+    const std::size_t n = particles.size();
+    const Particles& p = particles;
+    auto bad = [](const std::string& what) { throw std::invalid_argument("inconsistent state: " + what); };
+    for (const auto* a : {&p.v, &p.w, &p.f, &p.t, &p.x_build})
+      if (a->size() != n) bad("grain arrays of different lengths");
+    for (const auto* a : {&p.R, &p.m, &p.I, &p.inv_m, &p.inv_I})
+      if (a->size() != n) bad("grain arrays of different lengths");
+    if (p.id.size() != n) bad("grain ids");
+    for (const auto* a : {&p.v_old, &p.w_old, &p.v_rate, &p.w_rate})
+      if (!a->empty() && a->size() != n) bad("grain arrays of different lengths");
+    std::vector<char> seen(n, 0);
+    for (std::uint32_t i : p.id) { if (i >= n || seen[i]) bad("grain ids"); seen[i] = 1; }
+    for (int w = 0; w < 2; ++w) {
+      const Table& T = w ? walls_ : pairs_;
+      const std::size_t partners = w ? walls.size() : n;
+      if (w && T.rows.row.size() == 1 && T.rows.other.empty() && T.rec.empty()) continue;  // never built
+      if (T.rows.row.size() != n + 1 || T.rows.row[0] != 0) bad("contact rows");
+      for (std::size_t k = 0; k < n; ++k) if (T.rows.row[k + 1] < T.rows.row[k]) bad("contact rows");
+      const std::size_t s = T.rows.row[n];
+      if (T.rows.other.size() != s || T.rec.size() != s || T.on.size() != s || T.out.size() != s) bad("contact slots");
+      if (!T.rows.image.empty() && T.rows.image.size() != s) bad("contact images");
+      for (std::uint8_t im : T.rows.image) if (im >= 27) bad("contact images");
+      for (std::uint32_t j : T.rows.other) if (j >= partners) bad("contact partners");
+      if (!w) {
+        if (T.col.size() != n + 1 || T.col_slot.size() != s || T.col[n] != s) bad("contact columns");
+        for (std::size_t k = 0; k < n; ++k) if (T.col[k + 1] < T.col[k]) bad("contact columns");
+        for (std::uint32_t e : T.col_slot) if (e >= s) bad("contact columns");
+      }
+    }
+  }
+  // --- end of robust runs -------------------------------------------------------------------
 
   double kinetic_energy() const {
     double e = 0;
@@ -749,11 +863,11 @@ class Simulator {
   // are meant to be a small fraction of the radius; the column's are 1e-4 of it.)
   void check_contact(const Record& c, bool wall, bool jumped) const {
     const auto& id = particles.id;
-    throw std::runtime_error("at t = " + fmt(time) + " s grain " + std::to_string(id[c.i]) + " and " +
-                             (wall ? "wall " + std::to_string(c.j) : "grain " + std::to_string(id[c.j])) +
-                             (jumped ? ": the contact normal turned by more than 45 degrees in one step"
-                                       : " overlap by " + fmt(c.overlap) + " m, more than half a radius") +
-                             "; the grains go through each other (contact too soft for this impact: shorter --t-c or lower speed)");
+    fail("at step " + std::to_string(steps + 1) + ", t = " + fmt(time) + " s grain " + std::to_string(id[c.i]) + " and " +
+         (wall ? "wall " + std::to_string(c.j) : "grain " + std::to_string(id[c.j])) +
+         (jumped ? ": the contact normal turned by more than 45 degrees in one step"
+                 : " overlap by " + fmt(c.overlap) + " m, more than half a radius") +
+         " (" + branch_of(c) + "); the grains go through each other (contact too soft for this impact: shorter --t-c or lower speed)");
   }
 
   // Newton's third law and the torques of Eq. (17): each grain sums, in a fixed order,

@@ -14,6 +14,7 @@
 // A scene without tangential forces writes no tangential field.
 #pragma once
 
+#include <array>
 #include <chrono>
 #include <filesystem>
 #include <memory>
@@ -182,6 +183,37 @@ class VtkOutput {
   }
   double seconds() const { return seconds_; }
   std::size_t frames() const { return streams_ ? streams_->particles.frames().size() : 0; }
+
+  // --- robust runs (issue 10) ---
+  using FrameList = std::vector<std::pair<double, std::string>>;
+  // The three collections so far (restart files keep them) and where they continue from.
+  std::array<FrameList, 3> frame_lists() const {
+    if (!streams_) return {};
+    return {streams_->particles.frames(), streams_->contacts.frames(), streams_->walls.frames()};
+  }
+  void resume(const std::array<FrameList, 3>& lists, long last_step) {
+    last_ = last_step;
+    // A stream continues where it has frames, or where a collection exists (to drop frames
+    // written after the checkpoint); streams never written stay unwritten.
+    const char* names[3] = {"particles", "contacts", "walls"};
+    bool any = false;
+    for (int s = 0; s < 3; ++s) any = any || !lists[s].empty() || std::filesystem::exists(dir_ / (std::string(names[s]) + ".pvd"));
+    if (!any) return;
+    if (!streams_) streams_ = std::make_unique<Streams>(dir_, opt_);
+    vtk::Series* series[3] = {&streams_->particles, &streams_->contacts, &streams_->walls};
+    for (int s = 0; s < 3; ++s)
+      if (!lists[s].empty() || std::filesystem::exists(dir_ / (std::string(names[s]) + ".pvd"))) series[s]->resume(lists[s]);
+  }
+  // A frame now, whatever --vtk-every says (the last frame of a run that stops or fails).
+  template <class Sim>
+  void write_now(const Sim& sim) {
+    if (sim.steps == last_) return;
+    const long every = every_;
+    every_ = 1;
+    (*this)(sim);
+    every_ = every;
+  }
+  const std::filesystem::path& dir() const { return dir_; }
 
  private:
   struct Streams {

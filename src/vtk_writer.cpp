@@ -109,7 +109,16 @@ void Series::write(double time, const Mesh& m) {
   }
   std::filesystem::rename(tmp, path);
   frames_.emplace_back(time, file.str());
+  write_pvd();
+}
 
+// Restarts (issue 10): continue the collection from these frames; later ones are dropped.
+void Series::resume(std::vector<std::pair<double, std::string>> frames) {
+  frames_ = std::move(frames);
+  write_pvd();
+}
+
+void Series::write_pvd() const {
   std::ostringstream pvd;
   pvd << "<?xml version=\"1.0\"?>\n<VTKFile type=\"Collection\" version=\"0.1\" byte_order=\"LittleEndian\">\n"
       << "  <Collection>\n";

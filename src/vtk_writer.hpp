@@ -43,8 +43,11 @@ class Series {
   Series(std::filesystem::path dir, std::string name, Options opt);
   void write(double time, const Mesh& mesh);
   const std::vector<std::pair<double, std::string>>& frames() const { return frames_; }
+  // A restarted run (issue 10): the collection continues from these frames, later ones dropped.
+  void resume(std::vector<std::pair<double, std::string>> frames);
 
  private:
+  void write_pvd() const;
   std::filesystem::path dir_;
   std::string name_;
   Options opt_;

@@ -22,3 +22,12 @@ dem_test(test_scenes)
 # their own counts), so that no suite's threads wait for a core the other suite holds.
 get_property(dem_tests DIRECTORY PROPERTY TESTS)
 set_tests_properties(${dem_tests} PROPERTIES ENVIRONMENT OMP_NUM_THREADS=1)
+# Robust runs (issue 10): refusals, provenance, bitwise restarts, signals, failures, fuzzing,
+# through the case binaries they run (BIN_DIR after --).
+foreach(t test_robust test_robust_fuzz)
+  add_executable(${t} ${t}.cpp)
+  target_link_libraries(${t} PRIVATE dem_engine Boost::unit_test_framework)
+  target_compile_definitions(${t} PRIVATE BOOST_TEST_DYN_LINK)
+  add_test(NAME ${t} COMMAND ${t} -- ${CMAKE_BINARY_DIR}/bin)
+  set_tests_properties(${t} PROPERTIES ENVIRONMENT OMP_NUM_THREADS=1)
+endforeach()

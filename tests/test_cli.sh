@@ -51,12 +51,12 @@ expect_refusal --vtk-every column-pournin --vtk-every -3
 expect_refusal bogus      collision-pournin --bogus 1
 
 # Grains that would go through each other (the contact far too soft for the impact) stop the
-# run with a one-line error instead of printing nonsense.
+# run with a one-line diagnosis (exit status 3) instead of printing nonsense.
 for args in "--speed 1000 --angle 30" "--speed 1000" "--speed 500 --angle 60 --wall"; do
   rm -rf "$dir/through"
   "$bin/collision-walton" $args --out "$dir/through" > /dev/null 2> "$dir/stderr"
   rc=$?
-  if [ $rc -ne 2 ] || ! grep -q "go through each other" "$dir/stderr" || [ "$(wc -l < "$dir/stderr")" -ne 1 ]; then
+  if [ $rc -ne 3 ] || ! grep -q "go through each other" "$dir/stderr" || [ "$(wc -l < "$dir/stderr")" -ne 1 ]; then
     echo "FAIL: collision-walton $args: exit $rc, $(cat "$dir/stderr")"; fail=1
   fi
   [ -e "$dir/through/summary.json" ] && { echo "FAIL: collision-walton $args wrote a summary"; fail=1; }

@@ -6,7 +6,7 @@
 #include "../../models/pournin.hpp"
 #include "../../models/viscoelastic.hpp"
 #include "../../models/walton.hpp"
-#include "../../src/cli.hpp"
+#include "../../src/run_control.hpp"
 #include "bead_on_plane.hpp"
 #include "selected_model.hpp"
 
@@ -29,11 +29,14 @@ int main(int argc, char** argv) {
     cli::VtkConfig vtk_cfg;
     cli::add_vtk_options(d, vtk_cfg);
     cli::add_contact_options(d, cfg.spec, false);
-    if (!cli::parse(argc, argv, d)) return 0;
+    cli::Control control("bead_on_plane", SelectedModel::name, {1000000000, 86400.0});
+    control.add_options(d);
+    if (!control.parse(argc, argv, d)) return 0;
 
     VtkOutput vtk = cli::vtk_output(vtk_cfg, out);
+    control.attach(vtk);
     cli::Stopwatch clock;
-    const auto r = bead_on_plane::run<SelectedModel>(cfg, vtk);
+    const auto r = bead_on_plane::run<SelectedModel>(cfg, control);
     const double seconds = clock.seconds();
     const double mg = cfg.mass * cfg.g;
     nlohmann::json j{{"model", SelectedModel::name}, {"case", "bead_on_plane"},
@@ -69,6 +72,7 @@ int main(int argc, char** argv) {
     cli::write_file_atomic(dir / "overlap.csv", csv.str());
     std::cout << SelectedModel::name << ": " << (r.settled ? "settled at t_e = " + fmt(r.t_e) + " s" : std::string("not settled"))
               << ", final overlap " << r.final_overlap << " m, force/weight " << r.final_force_over_weight << "\n";
+    control.finish();
     return 0;
   });
 }

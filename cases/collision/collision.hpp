@@ -21,6 +21,7 @@
 #include <stdexcept>
 
 #include "../../models/common.hpp"
+#include "../../src/keep.hpp"
 #include "../../src/simulator.hpp"
 
 namespace dem::collision {
@@ -119,18 +120,24 @@ Result run(const Config& cfg, Hook&& hook = {}) {
   bool started = false, released = false, over = false;
   Vec3 u_end = u0;
   const long max_steps = static_cast<long>(50.0 * sp.t_c / dt) + 1000;
+  // What a restart must carry besides the simulator; the hook is called once the step's
+  // bookkeeping is done, so that a checkpoint holds all of it.
+  cli::keep(hook, "result", res);
+  cli::keep(hook, "started", started);
+  cli::keep(hook, "released", released);
+  cli::keep(hook, "over", over);
+  cli::keep(hook, "u_end", u_end);
   hook(sim);
   while (!over) {
     if (sim.steps > max_steps) throw std::runtime_error("the grains did not separate within 50 t_c");
     if (!started) {  // free flight so far: if the contact opens during this step, it opens at
       const double t_open = sim.time + event_time(reach0, +1.0);
       sim.step();
-      hook(sim);
       if (!contacts().empty()) { started = true; res.t_start = t_open; }
+      hook(sim);
       continue;
     }
     sim.step();
-    hook(sim);
     if (sim.steps % 1024 == 0) sim.require_finite();
     if (!released) {
       const bool open = !contacts().empty();
@@ -156,6 +163,7 @@ Result run(const Config& cfg, Hook&& hook = {}) {
       res.overlap_duration = sim.time - event_time(reach0, -1.0) - res.t_start;
       over = true;
     }
+    hook(sim);
   }
   sim.require_finite();
   // After the contact the grains fly freely: their velocities are the "after" of Eq. (16),

@@ -2,7 +2,7 @@
 //   build/bin/collision-pournin --speed 0.2 --angle 30 --wall --out out/collision
 #include <iostream>
 
-#include "../../src/cli.hpp"
+#include "../../src/run_control.hpp"
 #include "collision.hpp"
 #include "selected_model.hpp"
 
@@ -24,11 +24,14 @@ int main(int argc, char** argv) {
     cli::VtkConfig vtk_cfg;
     cli::add_vtk_options(d, vtk_cfg);
     cli::add_contact_options(d, cfg.spec, true);
-    if (!cli::parse(argc, argv, d)) return 0;
+    cli::Control control("collision", SelectedModel::name, {10000000, 3600.0});
+    control.add_options(d);
+    if (!control.parse(argc, argv, d)) return 0;
 
     VtkOutput vtk = cli::vtk_output(vtk_cfg, out);
+    control.attach(vtk);
     cli::Stopwatch clock;
-    const collision::Result r = collision::run<SelectedModel>(cfg, vtk);  // validates first
+    const collision::Result r = collision::run<SelectedModel>(cfg, control);  // validates first
     const double seconds = clock.seconds();
     nlohmann::json j{{"model", SelectedModel::name},
                      {"case", "collision"},
@@ -55,6 +58,7 @@ int main(int argc, char** argv) {
     cli::write_json(dir / "summary.json", j);
     std::cout << "e_n = " << r.e_n << "  e_t = " << r.e_t << "  t_c = " << r.t_c << " s  ("
               << r.steps << " steps, " << seconds << " s)\n";
+    control.finish();
     return 0;
   });
 }

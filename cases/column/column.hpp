@@ -30,6 +30,7 @@
 
 #include "../../models/common.hpp"
 #include "../../src/integrator.hpp"
+#include "../../src/keep.hpp"
 #include "../../src/simulator.hpp"
 
 namespace dem::column {
@@ -150,6 +151,10 @@ Result run(const Config& cfg, Hook&& hook = {}) {
   };
 
   res.ke_initial = sim.kinetic_energy();
+  // What a restart must carry besides the simulator (the hook saves it; see run_control.hpp).
+  cli::keep(hook, "contacts", res.contacts);
+  cli::keep(hook, "paths", res.paths);
+  cli::keep(hook, "track", track);
   hook(sim);
   const double t_max = 2000.0 * cfg.spec.t_c + 50.0 * n * (l + 2 * R) / -cfg.v0;
   for (;;) {

@@ -4,7 +4,7 @@
 #include <iostream>
 #include <sstream>
 
-#include "../../src/cli.hpp"
+#include "../../src/run_control.hpp"
 #include "column.hpp"
 #include "selected_model.hpp"
 
@@ -43,12 +43,15 @@ int main(int argc, char** argv) {
     cli::VtkConfig vtk_cfg;
     cli::add_vtk_options(d, vtk_cfg);
     cli::add_contact_options(d, cfg.spec, false);
-    if (!cli::parse(argc, argv, d)) return 0;
+    cli::Control control("column", SelectedModel::name, {100000000, 86400.0});
+    control.add_options(d);
+    if (!control.parse(argc, argv, d)) return 0;
     if (!record.empty()) cfg.record = parse_list(record);
 
     VtkOutput vtk = cli::vtk_output(vtk_cfg, out);
+    control.attach(vtk);
     cli::Stopwatch clock;
-    const column::Result r = column::run<SelectedModel>(cfg, vtk);  // validates before any output
+    const column::Result r = column::run<SelectedModel>(cfg, control);  // validates before any output
     const double seconds = clock.seconds();
 
     nlohmann::json contacts = nlohmann::json::array();
@@ -86,6 +89,7 @@ int main(int argc, char** argv) {
     }
     std::cout << SelectedModel::name << ": epsilon = " << r.epsilon << "  (gap ratio " << ratio
               << ", " << r.steps << " steps, " << seconds << " s)\n";
+    control.finish();
     return 0;
   });
 }

@@ -31,6 +31,7 @@
 
 #include "../../models/common.hpp"
 #include "../../src/bed.hpp"
+#include "../../src/keep.hpp"
 #include "../../src/simulator.hpp"
 
 namespace dem::deposition {
@@ -132,15 +133,20 @@ Result run(const Config& cfg, Hook&& hook, Progress&& progress) {
   res.ke_scale = double(cfg.grains) * m_mean * cfg.g * d;
   const double top = sim.particles.x.back().z();
   const double fall = std::sqrt(2 * top / cfg.g);  // before this no criterion is looked at
+  cli::keep(hook, "ke_history", res.ke_history);  // for restarts (run_control.hpp)
   hook(sim);
   for (;;) {
     sim.step();
-    hook(sim);
     progress(sim.steps, sim.time, cfg.max_time);
-    if (sim.steps % 100 != 0) continue;
-    sim.require_finite();
-    const double ke = sim.kinetic_energy();
-    res.ke_history.emplace_back(sim.time, ke);
+    const bool look = sim.steps % 100 == 0;
+    double ke = 0;
+    if (look) {
+      sim.require_finite();
+      ke = sim.kinetic_energy();
+      res.ke_history.emplace_back(sim.time, ke);
+    }
+    hook(sim);  // after the step's bookkeeping: a checkpoint holds all of it
+    if (!look) continue;
     if (sim.time > fall && ke < cfg.settle_ke * res.ke_scale) {
       res.settled = true;
       res.settling_time = sim.time;

@@ -3,7 +3,7 @@
 #include <fstream>
 #include <iostream>
 
-#include "../../src/cli.hpp"
+#include "../../src/run_control.hpp"
 #include "deposition.hpp"
 #include "selected_model.hpp"
 
@@ -33,14 +33,17 @@ int main(int argc, char** argv) {
     cli::add_vtk_options(d, vtk_cfg);
     cli::add_contact_options(d, cfg.spec, true);
     cli::add_quiet_option(d, quiet);
-    if (!cli::parse(argc, argv, d)) return 0;
+    cli::Control control("deposition", SelectedModel::name, {10000000000, 7 * 86400.0});
+    control.add_options(d);
+    if (!control.parse(argc, argv, d)) return 0;
 
     VtkOutput vtk = cli::vtk_output(vtk_cfg, out);
+    control.attach(vtk);
     cli::Progress progress(quiet);
     cli::Stopwatch clock;
     const deposition::Result r = cfg.side_walls
-                                     ? deposition::run<SelectedModel, false>(cfg, vtk, progress)
-                                     : deposition::run<SelectedModel, true>(cfg, vtk, progress);
+                                     ? deposition::run<SelectedModel, false>(cfg, control, progress)
+                                     : deposition::run<SelectedModel, true>(cfg, control, progress);
     const double seconds = clock.seconds();
     nlohmann::json j{{"model", SelectedModel::name},
                      {"case", "deposition"},
@@ -78,6 +81,7 @@ int main(int argc, char** argv) {
               << (r.settled ? "settled at t = " + fmt(r.settling_time) + " s" : "not settled by t = " + fmt(r.end_time) + " s")
               << ", packing fraction " << r.packing_fraction << ", coordination " << r.coordination_bulk
               << " (bulk), " << r.steps << " steps, " << seconds << " s\n";
+    control.finish();
     return 0;
   });
 }

@@ -3,7 +3,7 @@
 #include <iostream>
 #include <sstream>
 
-#include "../../src/cli.hpp"
+#include "../../src/run_control.hpp"
 #include "impact.hpp"
 #include "selected_model.hpp"
 
@@ -37,14 +37,17 @@ int main(int argc, char** argv) {
     cli::add_vtk_options(d, vtk_cfg);
     cli::add_contact_options(d, cfg.spec, true);
     cli::add_quiet_option(d, quiet);
-    if (!cli::parse(argc, argv, d)) return 0;
+    cli::Control control("impact", SelectedModel::name, {10000000000, 7 * 86400.0});
+    control.add_options(d);
+    if (!control.parse(argc, argv, d)) return 0;
     require(threads >= 0 && threads <= 1024, "--threads", threads, "0 <= threads <= 1024");
     if (threads > 0) omp_set_num_threads(threads);
 
     VtkOutput vtk = cli::vtk_output(vtk_cfg, out);
+    control.attach(vtk);
     cli::Progress progress(quiet);
     cli::Stopwatch clock;
-    const impact::Result r = impact::run<SelectedModel>(cfg, vtk, progress);
+    const impact::Result r = impact::run<SelectedModel>(cfg, control, progress);
     const double seconds = clock.seconds();
     nlohmann::json j{{"model", SelectedModel::name},
                      {"case", "impact"},
@@ -80,6 +83,7 @@ int main(int argc, char** argv) {
               << (r.stopping_time >= 0 ? "stopped after " + fmt(r.stopping_time) + " s" : std::string("not stopped"))
               << ", dissipated " << r.dissipated / (r.impact_energy + r.potential_lost) * 100 << " % of the energy, "
               << r.steps << " steps, " << seconds << " s\n";
+    control.finish();
     return 0;
   });
 }

@@ -1,0 +1,322 @@
+// Robust runs (issue 10) through the case binaries: every refusal (message, exit status 2,
+// earlier output unchanged), provenance files, bit-for-bit restarts of the column, the
+// collision and a 3D frictional deposition at checkpoints that fall mid-contact, restart-file
+// refusals, signals, and a failure's diagnosis. Usage: test_robust -- BIN_DIR
+#define BOOST_TEST_MODULE robust
+#include <boost/test/unit_test.hpp>
+
+#include <cstring>
+
+#include "../cases/column/column.hpp"
+#include "../models/pournin.hpp"
+#include "../src/restart.hpp"
+#include "robust_util.hpp"
+
+using namespace robust_test;
+
+namespace {
+
+// A refusal: exit status 2, one line "error: ..." containing `what`, and `keep` unchanged.
+void expect_refusal(const std::string& program, const std::vector<std::string>& args, const fs::path& cwd,
+                    const std::string& what, const fs::path& keep) {
+  const auto before = snapshot(keep);
+  const Outcome r = run(program, args, cwd);
+  BOOST_TEST_CONTEXT(program << " " << [&] { std::string s; for (auto& a : args) s += a + " "; return s; }()) {
+    BOOST_TEST(r.status == 2);
+    BOOST_TEST(r.err_lines() == 1);
+    BOOST_TEST(r.err.rfind("error: ", 0) == 0);
+    BOOST_TEST(r.err.find(what) != std::string::npos, "stderr: " << r.err << " expected: " << what);
+    BOOST_TEST((snapshot(keep) == before), "the output in " << keep << " changed");
+  }
+}
+
+void write(const fs::path& f, const std::string& text) { std::ofstream(f, std::ios::binary) << text; }
+
+// Active contacts (grain-grain + grain-wall) held by a restart file.
+long active_contacts(const fs::path& file) {
+  dem::restart::Reader r(file, file.string());
+  long n = 0;
+  for (const char* t : {"pairs/on", "wall_contacts/on"}) {
+    std::vector<std::uint8_t> on;
+    r(t, on);
+    for (auto o : on) n += o;
+  }
+  return n;
+}
+
+// Everything two runs wrote must be the same, byte for byte, but the wall-clock fields of the
+// summary and the provenance (command lines, dates).
+void expect_same_output(const fs::path& a, const fs::path& b) {
+  const auto A = snapshot(a), B = snapshot(b);
+  int compared = 0;
+  for (const auto& [k, v] : A) {
+    if (k == "provenance.json" || k == "config.ini" || k.find("checkpoint") != std::string::npos) continue;
+    BOOST_TEST_CONTEXT(k) {
+      BOOST_TEST_REQUIRE(B.count(k) == 1u);
+      if (k == "summary.json") BOOST_TEST(summary_without_timing(a / k) == summary_without_timing(b / k));
+      else BOOST_TEST((v == B.at(k)), "differs: " << k);
+      ++compared;
+    }
+  }
+  for (const auto& [k, v] : B)
+    if (k != "provenance.json" && k != "config.ini" && k.find("checkpoint") == std::string::npos)
+      BOOST_TEST(A.count(k) == 1u, "extra file after the restart: " << k);
+  BOOST_TEST(compared >= 2);
+}
+
+// Stop a run at `stop_at` steps (exit status 4, a checkpoint mid-contact), resume it, and
+// compare everything with the uninterrupted run.
+void restart_matches(const std::string& program, std::vector<std::string> args, long stop_at, const fs::path& cwd,
+                     const std::string& tag) {
+  std::vector<std::string> full = args, part = args;
+  full.insert(full.end(), {"--out", tag + "_full"});
+  part.insert(part.end(), {"--out", tag + "_part", "--max-steps", std::to_string(stop_at)});
+  const Outcome f = run(program, full, cwd);
+  BOOST_TEST_REQUIRE(f.status == 0, f.err);
+  const Outcome p = run(program, part, cwd);
+  BOOST_TEST_REQUIRE(p.status == 4, p.err);
+  BOOST_TEST(p.err.find("--max-steps = " + std::to_string(stop_at) + " reached") != std::string::npos, p.err);
+  const fs::path ck = cwd / (tag + "_part") / "checkpoint.h5";
+  BOOST_TEST_REQUIRE(fs::exists(ck));
+  const long active = active_contacts(ck);
+  BOOST_TEST(active > 0, "the checkpoint should fall mid-contact");
+  BOOST_TEST_MESSAGE(tag << ": checkpoint at step " << stop_at << " holds " << active << " active contacts");
+  const Outcome r = run(program, {"--restart", (fs::path(tag + "_part") / "checkpoint.h5").string(), "--max-steps", "1000000000"}, cwd);
+  BOOST_TEST_REQUIRE(r.status == 0, r.err);
+  expect_same_output(cwd / (tag + "_full"), cwd / (tag + "_part"));
+}
+
+std::string bytes_of(const fs::path& f) { return slurp(f); }
+void put_bytes(const fs::path& f, const std::string& b) { std::ofstream(f, std::ios::binary) << b; }
+
+// Rewrite the header's version field and its checksum (a well-formed file of another version).
+void set_version(const fs::path& f, std::uint32_t v) {
+  std::string b = bytes_of(f);
+  std::memcpy(b.data() + 16, &v, 4);
+  dem::restart::Crc64 c;
+  c.add(b.data(), 504);
+  const std::uint64_t h = c.value();
+  std::memcpy(b.data() + 504, &h, 8);
+  put_bytes(f, b);
+}
+
+// Overwrite a dataset of a restart file in place and stamp the header again: a file whose
+// checksum is right but whose content is not (what check_loaded must catch).
+template <class T>
+void poke(const fs::path& f, const char* dataset, std::size_t index, T value, hid_t type) {
+  H5Eset_auto2(H5E_DEFAULT, nullptr, nullptr);
+  const hid_t file = H5Fopen(f.c_str(), H5F_ACC_RDWR, H5P_DEFAULT);
+  BOOST_TEST_REQUIRE(file >= 0);
+  const hid_t d = H5Dopen2(file, dataset, H5P_DEFAULT);
+  BOOST_TEST_REQUIRE(d >= 0);
+  const hid_t s = H5Dget_space(d);
+  const hsize_t n = H5Sget_simple_extent_npoints(s);
+  std::vector<T> all(n);
+  H5Dread(d, type, H5S_ALL, H5S_ALL, H5P_DEFAULT, all.data());
+  BOOST_TEST_REQUIRE(index < all.size());
+  all[index] = value;
+  H5Dwrite(d, type, H5S_ALL, H5S_ALL, H5P_DEFAULT, all.data());
+  H5Sclose(s);
+  H5Dclose(d);
+  H5Fclose(file);
+  std::string prog = "column-pournin";
+  dem::restart::stamp(f, prog, "column");
+}
+
+}  // namespace
+
+BOOST_AUTO_TEST_CASE(input_refusals_leave_earlier_output_alone) {
+  TempDir t("refusals");
+  const fs::path& d = t.path;
+  const Outcome prior = run("column-pournin", {"--out", "prior", "--vtk-every", "1000"}, d);
+  BOOST_TEST_REQUIRE(prior.status == 0, prior.err);
+  const fs::path keep = d / "prior";
+  auto cfg = [&](const std::string& name, const std::string& text) { write(d / name, text); return name; };
+  const std::vector<std::string> o{"--out", "prior"};
+  auto with = [&](std::vector<std::string> a, bool overwrite = false) {
+    a.insert(a.end(), o.begin(), o.end());
+    if (overwrite) a.push_back("--overwrite");
+    return a;
+  };
+  // Config files.
+  expect_refusal("column-pournin", with({"--config", cfg("a.ini", "e-n = 0.8\nbogus = 1\n")}), d, "bogus is unknown in --config a.ini", keep);
+  expect_refusal("column-pournin", with({"--config", cfg("b.ini", "t-c = 1e-4x\n")}), d, "--t-c = 1e-4x is malformed in --config b.ini: allowed single-contact duration", keep);
+  expect_refusal("column-pournin", with({"--config", cfg("c.ini", "e-n = 0.8\ne-n = 0.7\n")}), d, "--e-n is given twice in --config c.ini", keep);
+  expect_refusal("column-pournin", with({"--config", cfg("d.ini", "e-n =\n")}), d, "--e-n has no value in --config d.ini", keep);
+  expect_refusal("column-pournin", with({"--config", cfg("e.ini", "e-n = 1.5\n")}), d, "--e-n = 1.5 is out of range: allowed 0 < e_n <= 1", keep);
+  expect_refusal("column-pournin", with({"--config", cfg("f.ini", "e-n 0.8\n")}), d, "allowed `key = value` lines", keep);
+  expect_refusal("column-pournin", with({"--config", cfg("g.ini", "restart = x.h5\n")}), d, "--restart in --config g.ini is not allowed", keep);
+  expect_refusal("column-pournin", with({"--config", "missing.ini"}), d, "--config = missing.ini cannot be read", keep);
+  expect_refusal("column-pournin", with({"--config", cfg("h.ini", "beads = 2.5\n")}), d, "--beads = 2.5 is malformed in --config h.ini", keep);
+  // Command line.
+  expect_refusal("column-pournin", with({"--e-n", "0.8", "--e-n", "0.7"}), d, "--e-n is given twice", keep);
+  expect_refusal("column-pournin", {"--out", "prior", "--e-n"}, d, "--e-n has no value: allowed normal restitution", keep);
+  expect_refusal("column-pournin", with({"--beads", "1e3"}), d, "--beads = 1e3 is malformed", keep);
+  expect_refusal("column-pournin", with({"--bogus", "1"}), d, "--bogus is unknown", keep);
+  expect_refusal("column-pournin", with({"stray"}), d, "'stray' is not an option", keep);
+  expect_refusal("column-pournin", with({"--dt", "0"}), d, "--dt = 0 is out of range: allowed dt > 0", keep);
+  expect_refusal("collision-walton", with({"--dt", "-0"}), d, "--dt = -0 is out of range", keep);
+  expect_refusal("column-pournin", with({"--max-steps", "0"}), d, "--max-steps = 0 is out of range", keep);
+  expect_refusal("column-pournin", with({"--max-wall-seconds", "-1"}), d, "--max-wall-seconds = -1 is out of range", keep);
+  expect_refusal("column-pournin", with({"--checkpoint-every", "-5"}), d, "--checkpoint-every = -5 is out of range", keep);
+  expect_refusal("bead_on_plane-pournin", with({"--checkpoint-every", "5"}, true), d, "does not support restarts", keep);
+  // Overlaps the positions cannot resolve: refused even with --overwrite, nothing touched.
+  expect_refusal("column-pournin", with({"--t-c", "1e-20"}, true), d, "--t-c = 1e-20 is out of range: allowed t_c >= ", keep);
+  expect_refusal("deposition-viscoelastic", with({"--t-c", "1e-18", "--grains", "20"}, true), d, "--t-c = 1e-18 is out of range", keep);
+  expect_refusal("column-pournin", with({"--dt", "1e-30"}, true), d, "--dt = 1e-30 is out of range: allowed dt >= ", keep);
+  // An earlier run's folder.
+  expect_refusal("column-pournin", with({}), d, "--out = prior holds an earlier run's results: allowed a new or empty folder, or --overwrite", keep);
+  // --overwrite does overwrite.
+  const Outcome again = run("column-pournin", with({"--e-n", "0.8"}, true), d);
+  BOOST_TEST(again.status == 0, again.err);
+  BOOST_TEST(slurp(keep / "config.ini").find("e-n = 0.80000000000000004") != std::string::npos);
+}
+
+BOOST_AUTO_TEST_CASE(provenance_and_resolved_config_reproduce_the_run) {
+  TempDir t("provenance");
+  const fs::path& d = t.path;
+  write(d / "base.ini", "# a comment\ne-n = 0.5\nbeads = 4\ngap = 1e-4\n");
+  const Outcome a = run("column-walton", {"--config", "base.ini", "--e-n", "0.7", "--out", "a"}, d);  // the command line wins
+  BOOST_TEST_REQUIRE(a.status == 0, a.err);
+  const std::string ini = slurp(d / "a/config.ini");
+  BOOST_TEST(ini.find("e-n = 0.69999999999999996") != std::string::npos, ini);
+  BOOST_TEST(ini.find("beads = 4") != std::string::npos);
+  const std::string prov = slurp(d / "a/provenance.json");
+  for (const char* k : {"\"program\": \"column-walton\"", "\"model\": \"walton\"", "\"git_commit\"", "\"version\"",
+                        "\"command_line\"", "\"--config\"", "\"status\": \"complete\""})
+    BOOST_TEST(prov.find(k) != std::string::npos, "provenance lacks " << k);
+  // The resolved configuration alone reproduces the run, bit for bit.
+  const Outcome b = run("column-walton", {"--config", "a/config.ini", "--out", "b"}, d);
+  BOOST_TEST_REQUIRE(b.status == 0, b.err);
+  BOOST_TEST(summary_without_timing(d / "a/summary.json") == summary_without_timing(d / "b/summary.json"));
+}
+
+BOOST_AUTO_TEST_CASE(column_restart_is_bitwise) {
+  TempDir t("column");
+  restart_matches("column-pournin", {"--record", "1,4,10", "--vtk-every", "100"}, 1550, t.path, "col");
+}
+
+BOOST_AUTO_TEST_CASE(collision_restart_is_bitwise) {
+  TempDir t("collision");
+  restart_matches("collision-walton", {"--angle", "40", "--vtk-every", "7"}, 150, t.path, "pair");
+  restart_matches("collision-pournin", {"--angle", "60", "--wall", "--mu", "0.2", "--vtk-every", "7"}, 160, t.path, "wall");
+}
+
+// 3D, frictional, dense, periodic sideways, grains re-sorted in memory every 20 builds.
+const std::vector<std::string> deposition_args{"--grains", "150", "--width", "0.006", "--max-time", "0.08",
+                                               "--vtk-every", "1000", "--quiet"};
+
+BOOST_AUTO_TEST_CASE(deposition_restart_is_bitwise) {
+  TempDir t("deposition");
+  restart_matches("deposition-walton", deposition_args, 31234, t.path, "dep");
+}
+
+BOOST_AUTO_TEST_CASE(signals_checkpoint_and_resume) {
+  TempDir t("signals");
+  const fs::path& d = t.path;
+  std::vector<std::string> full = deposition_args;
+  full.insert(full.end(), {"--out", "full"});
+  BOOST_TEST_REQUIRE(run("deposition-viscoelastic", full, d).status == 0);
+  for (int sig : {SIGINT, SIGTERM}) {
+    const std::string out = sig == SIGINT ? "int" : "term";
+    std::vector<std::string> a = deposition_args;
+    a.insert(a.end(), {"--out", out});
+    const auto t0 = std::chrono::steady_clock::now();
+    // Once the run has started (its provenance is written), wait a little and signal it.
+    const Outcome r = run("deposition-viscoelastic", a, d, 60, [&](pid_t pid) {
+      if (!fs::exists(d / out / "provenance.json")) return false;
+      if (std::chrono::steady_clock::now() - t0 < std::chrono::milliseconds(300)) return false;
+      kill(pid, sig);
+      return true;
+    });
+    BOOST_TEST_CONTEXT(out) {
+      BOOST_TEST_REQUIRE(r.status == 128 + sig, r.err);
+      BOOST_TEST(r.err.find(sig == SIGINT ? "SIGINT received" : "SIGTERM received") != std::string::npos, r.err);
+      BOOST_TEST(r.err.find("resume with --restart") != std::string::npos);
+      BOOST_TEST(fs::exists(d / out / "checkpoint.h5"));
+      BOOST_TEST(fs::exists(d / out / "vtk/particles.pvd"));  // the last frame
+      BOOST_TEST(!fs::exists(d / out / "summary.json"));
+      const Outcome resumed = run("deposition-viscoelastic", {"--restart", out + "/checkpoint.h5", "--quiet"}, d);
+      BOOST_TEST_REQUIRE(resumed.status == 0, resumed.err);
+      expect_same_output(d / "full", d / out);
+    }
+  }
+}
+
+BOOST_AUTO_TEST_CASE(restart_file_refusals) {
+  TempDir t("files");
+  const fs::path& d = t.path;
+  BOOST_TEST_REQUIRE(run("column-pournin", {"--out", "part", "--max-steps", "700"}, d).status == 4);
+  BOOST_TEST_REQUIRE(run("column-walton", {"--out", "walton", "--max-steps", "700"}, d).status == 4);
+  BOOST_TEST_REQUIRE(run("collision-pournin", {"--out", "coll", "--max-steps", "100"}, d).status == 4);
+  const fs::path ck = d / "part/checkpoint.h5", keep = d / "part";
+  const std::string good = bytes_of(ck);
+  auto variant = [&](const std::string& name, const std::string& bytes) { put_bytes(d / name, bytes); return name; };
+  auto restart = [&](const std::string& file) { return std::vector<std::string>{"--restart", file}; };
+  expect_refusal("column-pournin", restart(variant("half.h5", good.substr(0, good.size() / 2))), d, "is truncated or extended", keep);
+  expect_refusal("column-pournin", restart(variant("short.h5", good.substr(0, 100))), d, "is truncated (100 bytes", keep);
+  expect_refusal("column-pournin", restart(variant("long.h5", good + "x")), d, "is truncated or extended", keep);
+  std::string flip = good;
+  flip[good.size() / 2] ^= 0x10;
+  expect_refusal("column-pournin", restart(variant("flip.h5", flip)), d, "is corrupted (payload checksum mismatch)", keep);
+  std::string head = good;
+  head[50] ^= 0x01;
+  expect_refusal("column-pournin", restart(variant("head.h5", head)), d, "is corrupted (header checksum mismatch)", keep);
+  variant("v2.h5", good);
+  set_version(d / "v2.h5", 2);
+  expect_refusal("column-pournin", restart("v2.h5"), d, "has format version 2: allowed version 1", keep);
+  expect_refusal("column-pournin", restart("walton/checkpoint.h5"), d, "was written by column-walton, another model: allowed a file of column-pournin", keep);
+  expect_refusal("column-pournin", restart("coll/checkpoint.h5"), d, "was written by the scene collision", keep);
+  expect_refusal("column-pournin", restart(variant("text.h5", std::string(2000, 'x'))), d, "is not a restart file", keep);
+  expect_refusal("column-pournin", restart("nothing.h5"), d, "cannot be read", keep);
+  expect_refusal("column-pournin", {"--restart", "part/checkpoint.h5", "--e-n", "0.8"}, d,
+                 "--e-n = 0.80000000000000004 differs from the restart file's: allowed 0.90000000000000002", keep);
+  // Right checksum, wrong content: caught before any loop indexes with it.
+  variant("partner.h5", good);
+  poke<std::uint32_t>(d / "partner.h5", "pairs/other", 0, 12345u, H5T_NATIVE_UINT32);
+  expect_refusal("column-pournin", restart("partner.h5"), d, "inconsistent state: contact partners", keep);
+  variant("ids.h5", good);
+  poke<std::uint32_t>(d / "ids.h5", "particles/id", 3, 2u, H5T_NATIVE_UINT32);
+  expect_refusal("column-pournin", restart("ids.h5"), d, "inconsistent state: grain ids", keep);
+  // A checkpoint written at the very step a run ended: that run is complete.
+  BOOST_TEST_REQUIRE(run("collision-walton", {"--out", "done", "--checkpoint-every", "1"}, d).status == 0);
+  expect_refusal("collision-walton", restart("done/checkpoint.h5"), d, "where the run ended", d / "done");
+  // The untouched file still resumes.
+  BOOST_TEST(run("column-pournin", {"--restart", "part/checkpoint.h5", "--max-steps", "100000"}, d).status == 0);
+}
+
+BOOST_AUTO_TEST_CASE(failure_is_diagnosed_with_a_last_frame_and_state) {
+  TempDir t("failure");
+  const fs::path& d = t.path;
+  const Outcome r = run("collision-walton", {"--speed", "1000", "--vtk-every", "50", "--out", "f"}, d);
+  BOOST_TEST(r.status == 3, r.err);
+  BOOST_TEST(r.err_lines() == 1);
+  for (const char* k : {"error: at step ", "grain 0 and grain 1", "model walton branch ", "go through each other", "f/failure.h5"})
+    BOOST_TEST(r.err.find(k) != std::string::npos, "diagnosis lacks '" << k << "': " << r.err);
+  BOOST_TEST(fs::exists(d / "f/failure.h5"));
+  BOOST_TEST(fs::exists(d / "f/vtk/particles.pvd"));
+  BOOST_TEST(!fs::exists(d / "f/summary.json"));
+  BOOST_TEST(slurp(d / "f/provenance.json").find("\"status\": \"failed\"") != std::string::npos);
+  expect_refusal("collision-walton", {"--restart", "f/failure.h5"}, d, "holds the state at a failure", d / "f");
+}
+
+// A non-finite grain is named, with its contact and the model's branch.
+BOOST_AUTO_TEST_CASE(nonfinite_diagnosis_names_the_grain) {
+  dem::column::ColumnSimulator<dem::Pournin> sim(dem::Pournin::Params::calibrate({0.9, 0.9, 1e-4, 0.5, 0.5}, false), 5e-7);
+  sim.walls.push_back(dem::Wall{});
+  for (int k = 0; k < 4; ++k) sim.particles.add(dem::Vec3(0, 0, 0.018 + k * 0.036), 0.018, 0.188, dem::Vec3(0, 0, -0.2));
+  for (int k = 0; k < 100; ++k) sim.step();
+  int called = 0;
+  sim.on_failure = [&] { ++called; };
+  sim.particles.v[0].z() = std::numeric_limits<double>::quiet_NaN();
+  try {
+    sim.require_finite();
+    BOOST_FAIL("no failure");
+  } catch (const dem::RunFailure& e) {
+    const std::string m = e.what();
+    BOOST_TEST(m.find("step 100") != std::string::npos, m);
+    BOOST_TEST(m.find("velocity of grain 0; contact with ") != std::string::npos, m);
+    BOOST_TEST(m.find(", model pournin branch ") != std::string::npos, m);
+  }
+  BOOST_TEST(called == 1);
+}
