@@ -45,7 +45,7 @@ def run(binary, args, out):
         with open(done) as f:
             return json.load(f), ""
     os.makedirs(out, exist_ok=True)
-    p = subprocess.run([binary] + args + ["--quiet", "--out", out], capture_output=True, text=True)
+    p = subprocess.run([binary] + args + ["--quiet", "--out", out, "--overwrite"], capture_output=True, text=True)
     if p.returncode != 0:
         last = p.stderr.strip().splitlines()[-1] if p.stderr.strip() else f"exit status {p.returncode}"
         return None, last.removeprefix("error: ")

@@ -44,6 +44,7 @@ namespace dem::cli {
 struct Limits {
   long max_steps;
   double max_wall_seconds;
+  bool resumable = true;  // the case keeps its running state (cli::keep): checkpoints, restarts
 };
 
 namespace detail {
@@ -90,6 +91,7 @@ class Control {
       if (!vm.count("restart")) return {};
       const std::string file = vm["restart"].as<std::string>();
       const std::string what = "--restart = " + file;
+      if (!limits_.resumable) throw ParameterError(what + " is not supported: allowed no --restart (" + program() + " does not support restarts)");
       const restart::Header h = restart::check_file(file, what);
       if (h.scene != case_)
         throw ParameterError(what + " was written by the scene " + h.scene + " (" + h.program + "): allowed a file of " + program());
@@ -105,6 +107,10 @@ class Control {
     require(max_steps_ >= 1, "--max-steps", double(max_steps_), "max_steps >= 1");
     require(max_wall_ > 0 && !std::isnan(max_wall_), "--max-wall-seconds", max_wall_, "max_wall_seconds > 0 (s)");
     require(checkpoint_every_ >= 0, "--checkpoint-every", double(checkpoint_every_), "checkpoint_every >= 0 (steps; 0 = off)");
+    if (!limits_.resumable) {
+      require(checkpoint_every_ == 0, "--checkpoint-every", double(checkpoint_every_), "0 (" + program() + " does not support restarts)");
+      if (!restart_.empty()) throw ParameterError("--restart = " + restart_ + " is not supported: allowed no --restart (" + program() + " does not support restarts)");
+    }
     out_ = vm_.count("out") ? vm_["out"].as<std::string>() : std::string(".");
     resolved_ = resolved_config(d, vm_);
     if (!restart_.empty()) {  // the physics must be the file's: only run control may change
@@ -242,6 +248,9 @@ class Control {
     }
     started_ = true;
     first_step_ = sim.steps;
+    detail::caught_signal = 0;  // from here on a signal stops the run cleanly
+    std::signal(SIGINT, detail::on_signal);
+    std::signal(SIGTERM, detail::on_signal);
     fs::create_directories(out);
     write_file_atomic(out / "config.ini", "# " + program() + ", resolved configuration: " + program() +
                                               " --config config.ini reproduces this run\n" + resolved_);
@@ -271,9 +280,6 @@ class Control {
       provenance_["status"] = "failed";
       try { write_provenance(); } catch (...) {}
     };
-    detail::caught_signal = 0;
-    std::signal(SIGINT, detail::on_signal);
-    std::signal(SIGTERM, detail::on_signal);
   }
 
   void write_provenance() { write_json(std::filesystem::path(out_) / "provenance.json", provenance_); }
