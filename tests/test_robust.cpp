@@ -320,3 +320,73 @@ BOOST_AUTO_TEST_CASE(nonfinite_diagnosis_names_the_grain) {
   }
   BOOST_TEST(called == 1);
 }
+
+// In process: a state saved by visit_state and loaded into a freshly set-up simulator continues
+// bit for bit; and leaving out any one of the members that matter is noticed (a different
+// continuation or a refusal): the comparison is sensitive.
+namespace {
+using ColumnSim = dem::column::ColumnSimulator<dem::Pournin>;
+ColumnSim fresh_column() {
+  ColumnSim sim(dem::Pournin::Params::calibrate({0.9, 0.9, 1e-4, 0.5, 0.5}, false), 5e-7);
+  sim.walls.push_back(dem::Wall{});
+  for (int k = 0; k < 6; ++k) sim.particles.add(dem::Vec3(0, 0, 0.018 + k * 0.036), 0.018, 0.188, dem::Vec3(0, 0, -0.2));
+  return sim;
+}
+// Loads everything but one member (which keeps the fresh simulator's value).
+struct Forgetful : dem::restart::Reader {
+  std::string skip;
+  Forgetful(const fs::path& f, std::string s) : Reader(f, f.string()), skip(std::move(s)) {}
+  template <class T>
+  void operator()(const std::string& name, T& x) {
+    if (name != skip) Reader::operator()(name, x);
+  }
+};
+std::vector<double> fingerprint(const ColumnSim& s) {
+  std::vector<double> v;
+  for (std::size_t k = 0; k < s.particles.size(); ++k)
+    for (int a = 0; a < 3; ++a) v.insert(v.end(), {s.particles.x[k][a], s.particles.v[k][a]});
+  v.push_back(s.contact_work());
+  v.push_back(s.time);
+  return v;
+}
+}  // namespace
+
+BOOST_AUTO_TEST_CASE(visit_state_round_trip_and_every_member_matters) {
+  TempDir t("visit");
+  const fs::path file = t.path / "state.h5";
+  ColumnSim a = fresh_column();
+  for (int k = 0; k < 300; ++k) a.step();  // mid-contact: the plate and the first beads overlap
+  BOOST_TEST_REQUIRE(a.wall_contact_count() + a.pair_contact_count() > 0u);
+  {
+    dem::restart::Writer w(file);
+    a.visit_state(w);
+    w.close();
+  }
+  dem::restart::stamp(file, "column-pournin", "column");
+  BOOST_TEST(dem::restart::check_file(file, "state").program == "column-pournin");
+  for (int k = 0; k < 500; ++k) a.step();
+  const auto reference = fingerprint(a);
+  {
+    ColumnSim b = fresh_column();
+    dem::restart::Reader r(file, "state");
+    b.visit_state(r);
+    for (int k = 0; k < 500; ++k) b.step();
+    BOOST_TEST((fingerprint(b) == reference), "the restarted simulator diverged");
+  }
+  int noticed = 0;
+  const std::vector<std::string> members{"particles/x", "particles/v", "particles/f", "pairs/records", "pairs/on",
+                                         "wall_contacts/records", "wall_contacts/on", "sim/time", "pairs/row"};
+  for (const std::string& m : members) {
+    ColumnSim b = fresh_column();
+    try {
+      Forgetful r(file, m);
+      b.visit_state(r);
+      for (int k = 0; k < 500; ++k) b.step();
+      if (fingerprint(b) != reference) ++noticed;
+      else BOOST_TEST_MESSAGE("leaving out " << m << " went unnoticed");
+    } catch (const std::exception& e) {
+      ++noticed;  // refused as inconsistent
+    }
+  }
+  BOOST_TEST(noticed == static_cast<int>(members.size()));
+}
