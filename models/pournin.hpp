@@ -190,8 +190,8 @@ struct Pournin {
   static double release_overlap(const Params&, const NormalState&, double) { return 0.0; }
 
   // Single-contact 2a slope: k2a/k1 = (1 - 2 alpha + alpha e^2)/(e^2 - alpha) (from Eqs. 26-27
-  // with E = k1 xi^2/2); infinite at alpha = e^2, where 2a is a vertical drop and does not
-  // limit the step. omega^2 = k/m_eff.
+  // with E = k1 xi^2/2); infinite at alpha = e^2, where 2a is a vertical drop (1 returned: the
+  // drop takes no time). omega^2 = k/m_eff.
   static double single_contact_k2a_ratio(double alpha, double e2) {
     return alpha < e2 ? (1.0 - 2.0 * alpha + alpha * e2) / (e2 - alpha) : 1.0;
   }
@@ -209,9 +209,20 @@ struct Pournin {
     return (0.5 * pi + ta + tb) / w1;
   }
 
+  // The slope the time step must resolve, over k(1): the single-contact 2a slope. At alpha = e^2,
+  // 2a is a vertical drop, which limits no stability; but the reversal is sampled, and when the
+  // law turns the grains still carry up to (omega_1 dt)^2 of the energy brought, which 2b then
+  // hands back in full where e^2 of it was due: e_n^2 comes out up to (1 - e^2)(omega_1 dt)^2
+  // high (208 % on e_n = 0.1 at omega_1 dt = 0.3; tests/test_collision.cpp). Keeping that within
+  // 2 % of e^2 (1 % on e_n) at omega dt = 0.3 takes the ratio 0.3^2 (1 - e^2)/(0.02 e^2).
+  static double resolved_k2a_ratio(double alpha, double e2) {
+    if (alpha < e2) return single_contact_k2a_ratio(alpha, e2);
+    return std::max(1.0, 4.5 * (1.0 - e2) / e2);
+  }
+
   static double critical_time_step(const Params& p, bool tangential) {
-    double k = p.k1n * std::max(1.0, single_contact_k2a_ratio(p.alpha, p.e2n));
-    if (tangential) k = std::max(k, p.k1t * std::max(1.0, single_contact_k2a_ratio(p.alpha_t, p.e2t)));
+    double k = p.k1n * std::max(1.0, resolved_k2a_ratio(p.alpha, p.e2n));
+    if (tangential) k = std::max(k, p.k1t * std::max(1.0, resolved_k2a_ratio(p.alpha_t, p.e2t)));
     return 2.0 / std::sqrt(k);
   }
 };

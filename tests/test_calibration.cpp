@@ -19,19 +19,38 @@ ContactSpec spec(double e_n, double e_t, double t_c, double mu = 0.5, double alp
 }
 }  // namespace
 
+// By hand, with e_n != e_t (and alpha != alpha_t) so that a coefficient computed from the
+// other direction's target shows.
 BOOST_AUTO_TEST_CASE(coefficients_by_hand) {
-  // e = 0.5, t_c = 2 ms, per unit effective mass.
-  const double l = std::log(0.5), t = 2e-3;
-  const auto v = Viscoelastic::Params::calibrate(spec(0.5, 0.5, t));
-  BOOST_CHECK_CLOSE_FRACTION(v.kn, (pi * pi + l * l) / (t * t), 1e-14);
-  BOOST_CHECK_CLOSE_FRACTION(v.cn, -2 * l / t, 1e-14);
-  BOOST_CHECK_CLOSE_FRACTION(v.ct, -2 * l / t, 1e-14);  // not the printed -l/t
-  const auto w = Walton::Params::calibrate(spec(0.5, 0.5, t));
+  // e_n = 0.5, e_t = 0.8, t_c = 2 ms, per unit effective mass.
+  const double ln = std::log(0.5), lt = std::log(0.8), t = 2e-3;
+  const auto v = Viscoelastic::Params::calibrate(spec(0.5, 0.8, t, 0.3));
+  BOOST_CHECK_CLOSE_FRACTION(v.kn, (pi * pi + ln * ln) / (t * t), 1e-14);
+  BOOST_CHECK_CLOSE_FRACTION(v.cn, -2 * ln / t, 1e-14);
+  BOOST_CHECK_CLOSE_FRACTION(v.kt, (pi * pi + lt * lt) / (t * t), 1e-14);
+  BOOST_CHECK_CLOSE_FRACTION(v.ct, -2 * lt / t, 1e-14);  // not the printed -lt/t
+  BOOST_CHECK_EQUAL(v.mu, 0.3);
+  const auto w = Walton::Params::calibrate(spec(0.5, 0.8, t));
   BOOST_CHECK_CLOSE_FRACTION(w.k1n, std::pow(pi * 1.5 / (2 * t), 2), 1e-14);
   BOOST_CHECK_CLOSE_FRACTION(w.k2n, std::pow(pi * 1.5 / (2 * t * 0.5), 2), 1e-14);
-  const auto p = Pournin::Params::calibrate(spec(0.9, 0.9, t));
+  BOOST_CHECK_CLOSE_FRACTION(w.k1t, std::pow(pi * 1.8 / (2 * t), 2), 1e-14);
+  BOOST_CHECK_CLOSE_FRACTION(w.k2t, std::pow(pi * 1.8 / (2 * t * 0.8), 2), 1e-14);
+  ContactSpec ps = spec(0.9, 0.6, t, 0.5, 0.5);
+  ps.alpha_t = 0.3;  // <= e_t^2 = 0.36
+  const auto p = Pournin::Params::calibrate(ps);
   BOOST_CHECK_CLOSE_FRACTION(p.k1n, std::pow(pi / t, 2), 1e-14);  // t(1) = t_c/2 in Eq. (28)
-  // Effective masses of Eq. (20): two equal solid spheres, m_t = 2/7 m_eff.
+  BOOST_CHECK_CLOSE_FRACTION(p.k1t, std::pow(pi / t, 2), 1e-14);
+  BOOST_CHECK_CLOSE_FRACTION(p.e2n, 0.81, 1e-14);
+  BOOST_CHECK_CLOSE_FRACTION(p.e2t, 0.36, 1e-14);
+  BOOST_CHECK_EQUAL(p.alpha, 0.5);
+  BOOST_CHECK_EQUAL(p.alpha_t, 0.3);
+  ps.alpha = 0.2;
+  ps.alpha_t = NaN;  // defaults to alpha
+  BOOST_CHECK_EQUAL(Pournin::Params::calibrate(ps).alpha_t, 0.2);
+  // Effective masses of Eqs. (19)-(20): unequal grains, and two equal solid spheres
+  // (m_t = 2/7 m_eff).
+  BOOST_CHECK_CLOSE_FRACTION(effective_mass(2.0, 3.0), 1.2, 1e-14);
+  BOOST_CHECK_CLOSE_FRACTION(tangential_mass(1.2, 0.5, 0.25), 1.0 / (1.0 / 1.2 + 0.75), 1e-14);
   const double m = 3.0, m_eff = effective_mass(m, m), r2I = 1.0 / (0.4 * m);
   BOOST_CHECK_CLOSE_FRACTION(tangential_mass(m_eff, r2I, r2I), 2.0 / 7.0 * m_eff, 1e-14);
 }
@@ -124,4 +143,15 @@ BOOST_AUTO_TEST_CASE_TEMPLATE(unstable_time_step_is_refused, Model, Models) {
   const auto r = collision::run<Model>(cfg);
   BOOST_CHECK(std::isfinite(r.e_n) && std::isfinite(r.t_c));
   BOOST_CHECK_SMALL(r.e_n - 0.9, 0.02);
+}
+
+// The time-step check itself: zero, negative and non-finite steps are refused, the allowed step
+// (0.15 of the stability limit, omega dt <= 0.3) is accepted, just above it is not.
+BOOST_AUTO_TEST_CASE(time_step_check_bounds) {
+  const double critical = 2e-5;
+  for (double dt : {0.0, -1e-9, NaN, inf, -inf, 0.1500001 * critical})
+    BOOST_CHECK_THROW(check_time_step(dt, critical), ParameterError);
+  BOOST_CHECK_NO_THROW(check_time_step(0.15 * critical, critical));
+  BOOST_CHECK_NO_THROW(check_time_step(1e-12, critical));
+  BOOST_CHECK_CLOSE_FRACTION(allowed_time_step(critical), 0.15 * critical, 1e-15);
 }

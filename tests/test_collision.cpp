@@ -215,36 +215,118 @@ BOOST_AUTO_TEST_CASE_TEMPLATE(coulomb_sliding_impulse, Model, HysteresisModels) 
   BOOST_CHECK_CLOSE_FRACTION(vt0 - vt1, 3.5 * mu * dvn, 1e-9);
 }
 
-// Why the time step is limited to omega dt <= 0.3 (src/integrator.hpp): an elastic collision
-// (all three models reduce to one linear spring at e = 1) integrated at larger steps comes out
-// with restitution far from 1 depending on where it falls between samples, while at 0.3 it
-// stays within about 1 %. Worst case over 32 positions of first touch.
-BOOST_AUTO_TEST_CASE(large_steps_gain_energy_at_collisions) {
-  auto worst = [](double w_dt) {
-    double e_max = 0;
-    for (int j = 0; j < 32; ++j) {
-      collision::Config c = config(1.0, (j + 0.5) / 32, true, 0, 0.5);
-      c.spec.e_n = 1.0;
-      c.dt = w_dt / (pi / c.spec.t_c);
-      struct Unchecked : Viscoelastic {  // bypass the time-step check to show what it prevents
-        static double critical_time_step(const Params&, bool) { return 1e9; }
-      };
-      e_max = std::max(e_max, collision::run<Unchecked>(c).e_n);
+// The time-step guard against the error it lets through (each model's critical_time_step and
+// src/integrator.hpp). At the largest step the guard accepts, the worst restitution error over
+// 16 positions of first touch, measured over e_n = 0.1 .. 1 (the paper's model at alpha = 0.1,
+// 0.5 and 1 times e_n^2), relative to the target:
+//   Walton and the paper's model: at most 1.0 % (the elastic limit e = 1); we allow 1.2 %;
+//   viscoelastic: first order (its dashpot jumps, -ln(e)(1 + e) dt/t_c), 1.0 % at e_n = 1 and
+//   up to 9.8 % at e_n = 0.5; we allow 1.25 times what is measured, per e_n (the table).
+// The tangential guard likewise, on sticky wall impacts with e_t < e_n = 0.9, where the
+// tangential branch is the stiffer one: Walton within 0.9 % (allowed 1.2 %), viscoelastic up to
+// 17 % (table); the paper's model against its derived e_t (pournin_tangential_restitution) at
+// e_t = 0.3, alpha_t = 0.08, where 2a is eight times stiffer tangentially: 0.0018 (allowed 0.0025).
+// A limit computed from a softer branch (Walton's k(1), the paper's k(1) without 2a, the
+// viscoelastic one without its damping correction or without the tangential direction) lets
+// through steps with errors of 3 % to 200 %.
+std::pair<double, double> predicted_pournin_e_t(double e2, double a, double T);
+
+template <class Model>
+double worst_error(collision::Config c, bool tangential, double target) {
+  const auto p = Model::Params::calibrate(c.spec);
+  c.dt = allowed_time_step(Model::critical_time_step(p, true));
+  double worst = 0;
+  for (int j = 0; j < 16; ++j) {
+    c.touch_phase = std::fmod(0.5 + 0.6180339887 * j, 1.0);
+    const auto r = collision::run<Model>(c);
+    worst = std::max(worst, std::abs((tangential ? r.e_t : r.e_n) - target));
+  }
+  return worst;
+}
+
+using ThreeModels = std::tuple<Viscoelastic, Walton, Pournin>;
+BOOST_AUTO_TEST_CASE_TEMPLATE(allowed_step_error, Model, ThreeModels) {
+  const bool visco = std::is_same_v<Model, Viscoelastic>;
+  const std::vector<std::pair<double, double>> normal_bound{  // viscoelastic: e_n, relative error
+      {0.1, 0.055}, {0.3, 0.045}, {0.5, 0.123}, {0.7, 0.051}, {0.9, 0.023}, {1.0, 0.0124}};
+  for (const auto& [e, visco_bound] : normal_bound)
+    for (double a_frac : {0.1, 0.5, 1.0}) {
+      if (!std::is_same_v<Model, Pournin> && a_frac != 0.5) continue;
+      collision::Config c = config(1.0, false, 0, 0.5);
+      c.spec.e_n = c.spec.e_t = e;
+      c.spec.alpha = c.spec.alpha_t = a_frac * e * e;
+      const double err = worst_error<Model>(c, false, e) / e;
+      BOOST_TEST_MESSAGE(Model::name << " e_n = " << e << ", alpha = " << c.spec.alpha << ": relative e_n error " << err);
+      BOOST_TEST_INFO(Model::name << " e_n = " << e << ", alpha = " << c.spec.alpha);
+      BOOST_CHECK_LE(err, visco ? visco_bound : 0.012);
     }
-    return e_max;
+  const double inf = std::numeric_limits<double>::infinity();
+  if constexpr (std::is_same_v<Model, Pournin>) {
+    collision::Config c = config(1.0, true, 35, inf);
+    c.spec.e_t = 0.3;
+    c.spec.alpha_t = 0.08;
+    const Pournin::Params p = Pournin::Params::calibrate(c.spec);
+    const double T_n = Pournin::single_contact_duration(p) * std::sqrt(p.k1n);
+    const double predicted = predicted_pournin_e_t(0.09, 0.08, T_n).first, err = worst_error<Model>(c, true, predicted);
+    BOOST_TEST_MESSAGE("pournin e_t = 0.3, alpha_t = 0.08: e_t error " << err << " (predicted " << predicted << ")");
+    BOOST_CHECK_LE(err, 0.0025);
+  } else {
+    const std::vector<std::pair<double, double>> tangential_bound{{0.1, 0.214}, {0.3, 0.155}, {0.5, 0.164}, {0.7, 0.052}};
+    for (const auto& [e_t, visco_bound] : tangential_bound) {
+      collision::Config c = config(1.0, true, 35, visco ? inf : 1e3);
+      c.spec.e_t = e_t;
+      const double err = worst_error<Model>(c, true, e_t) / e_t;
+      BOOST_TEST_MESSAGE(Model::name << " e_t = " << e_t << ": relative e_t error " << err);
+      BOOST_TEST_INFO(Model::name << " e_t = " << e_t);
+      BOOST_CHECK_LE(err, visco ? visco_bound : 0.012);
+    }
+  }
+}
+
+// Why the guard stops at omega dt = 0.3 (src/integrator.hpp): at e = 1 every model is one linear
+// spring, omega = pi/t_c. At the step the guard allows (omega dt = 0.3, computed here from omega)
+// an elastic collision comes out within about 1 % (allowed_step_error below), while steps the
+// guard refuses, well inside linear stability (omega dt < 2), gain energy: 20 % at
+// omega dt = 1.3, 2.5 times at 1.9. Worst case over 32 positions of first touch.
+BOOST_AUTO_TEST_CASE_TEMPLATE(large_steps_gain_energy_at_collisions, Model, ThreeModels) {
+  struct Unchecked : Model {  // to run the steps the guard refuses
+    static double critical_time_step(const typename Model::Params&, bool) { return 1e9; }
   };
-  BOOST_CHECK_LT(worst(0.3), 1.012);
-  BOOST_CHECK_GT(worst(1.3), 1.15);
-  BOOST_CHECK_GT(worst(1.9), 2.0);  // still "stable" (omega dt < 2), yet 2.5 times faster
+  collision::Config c = config(1.0, true, 0, 0.5);
+  c.spec.e_n = c.spec.e_t = 1.0;
+  const double omega = pi / c.spec.t_c;
+  const double critical = Model::critical_time_step(Model::Params::calibrate(c.spec), true);
+  const double allowed = allowed_time_step(critical);
+  BOOST_CHECK_CLOSE_FRACTION(omega * critical, 2.0, 1e-12);  // linear stability: omega dt < 2
+  BOOST_CHECK_CLOSE_FRACTION(omega * allowed, 0.3, 1e-12);
+  auto worst = [&](double w_dt) {
+    double e_max = 0, e_min = 1e300;
+    for (int j = 0; j < 32; ++j) {
+      c.touch_phase = (j + 0.5) / 32;
+      c.dt = w_dt / omega;
+      const double e = collision::run<Unchecked>(c).e_n;
+      e_max = std::max(e_max, e);
+      e_min = std::min(e_min, e);
+    }
+    return std::pair{e_min, e_max};
+  };
+  const auto [lo, hi] = worst(omega * allowed);
+  BOOST_CHECK_GT(lo, 0.988);
+  BOOST_CHECK_LT(hi, 1.012);
+  for (double w_dt : {1.3, 1.9}) {
+    BOOST_CHECK_THROW(check_time_step(w_dt / omega, critical), ParameterError);
+    BOOST_CHECK_GT(worst(w_dt).second, w_dt < 1.5 ? 1.15 : 2.0);
+  }
 }
 
 // Stiff and extreme settings: elastic (e = 1), nearly plastic (e = 0.01: a dashpot near critical
 // damping, Walton's k(2a) = 1e4 k(1)), the paper's model at alpha = e^2 (vertical 2a), at time
-// steps up to the allowed limit. The runs must stay finite, and the kinetic energy kept may
-// exceed e^2 by at most (omega dt)^2 (omega dt <= 0.3): the laws reverse at the last sample
-// before the maximum, when the grains may still carry up to that fraction as kinetic energy
-// (speed below omega v dt), which a soft final branch (alpha = e^2 = 1e-4) then hands back; the
-// viscoelastic restitution may in addition be off by its dashpot jumps, -ln(e)(1+e) dt/t_c.
+// steps up to the allowed limit, in an oblique grain collision. The runs must stay finite, and the
+// kinetic energy kept may differ from e^2 by at most (omega dt)^2 (omega dt <= 0.3), either way:
+// the laws reverse at the last sample before the maximum, when the grains may still carry up to
+// that fraction as kinetic energy (speed below omega v dt); the viscoelastic restitution may in
+// addition be off by its dashpot jumps, -ln(e)(1+e) dt/t_c. (A loose bound: the error the allowed
+// step actually lets through is measured in allowed_step_error.)
 using AllModels = std::tuple<Viscoelastic, Walton, Pournin>;
 BOOST_AUTO_TEST_CASE_TEMPLATE(extreme_parameters_stay_finite, Model, AllModels) {
   for (double e : {1.0, 0.5, 0.01})
@@ -263,5 +345,220 @@ BOOST_AUTO_TEST_CASE_TEMPLATE(extreme_parameters_stay_finite, Model, AllModels) 
       const double w_dt = 0.3 * frac;
       const double jump = std::is_same_v<Model, Viscoelastic> ? -std::log(e) * (1 + e) * c.dt / c.spec.t_c : 0.0;
       BOOST_CHECK_LE(r.e_n * r.e_n, (e + jump) * (e + jump) + w_dt * w_dt);
+      BOOST_CHECK_GE(r.e_n * r.e_n, std::max(e - jump, 0.0) * std::max(e - jump, 0.0) - w_dt * w_dt);
     }
+}
+
+// The models' own ledgers (normal + tangential dissipation, once the contact has closed) against
+// the kinetic energy the grains actually lost (translation and spin): the two differ by the
+// integrator's energy error only. Measured over dt = t_c/100 .. t_c/400, 16 step sizes and
+// positions of first touch per octave, the worst difference relative to the kinetic energy
+// brought is C h^p (h = dt/t_c): first order where a force jumps (the viscoelastic dashpot at
+// touch and release; the paper's tangential spring, still loaded when the contact opens, if
+// e_t != e_n), otherwise second order. We allow 1.5 C h^p with C the measured coefficient (in
+// the table; with t_c/dt an integer the viscoelastic C would look seven times smaller: the
+// errors at touch and release then cancel). A ledger that starts at the wrong point, closes a wall contact with
+// the wrong rate, books sliding with the uncapped force, or keeps an opened spring's energy as
+// stored is off by 4 to 1000 times that.
+struct LedgerCase {
+  const char* what;
+  bool wall;
+  double angle, mu, e_t;
+  int order;
+  double coefficient;  // measured: worst |ledger - KE lost| / (KE0 h^order)
+};
+
+template <class Model>
+void check_ledger(const LedgerCase& k) {
+  double measured = 0;
+  for (double h0 : {1.0 / 100, 1.0 / 200, 1.0 / 400})
+    for (int j = 0; j < 16; ++j) {
+      const double h = h0 * (1.0 + j / 16.0);
+      collision::Config c = config(h, std::fmod(0.5 + 0.6180339887 * j, 1.0), k.wall, k.angle, k.mu);
+      c.spec.e_t = k.e_t;
+      double ke0 = -1, ke1 = 0;
+      const auto r = collision::run<Model>(c, [&](const auto& sim) {
+        if (ke0 < 0) ke0 = sim.kinetic_energy();
+        ke1 = sim.kinetic_energy();
+      });
+      const double booked = r.normal.dissipated() + r.tangential.dissipated();
+      const double err = std::abs(booked - (ke0 - ke1)) / ke0;
+      measured = std::max(measured, err / std::pow(h, k.order));
+      BOOST_TEST_INFO(Model::name << " " << k.what << " at dt = t_c * " << h);
+      BOOST_CHECK_LE(err, 1.5 * k.coefficient * std::pow(h, k.order));
+    }
+  BOOST_TEST_MESSAGE(Model::name << " " << k.what << ": measured coefficient " << measured << " (order " << k.order << ")");
+}
+
+BOOST_AUTO_TEST_CASE(ledgers_account_for_the_energy_the_grains_lose) {
+  const double inf = std::numeric_limits<double>::infinity();
+  for (const LedgerCase& k : {LedgerCase{"head-on pair", false, 0, 0.5, 0.7, 1, 0.29},
+                              LedgerCase{"head-on wall", true, 0, 0.5, 0.7, 1, 0.29},
+                              LedgerCase{"sticky wall", true, 35, inf, 0.7, 1, 0.23},
+                              LedgerCase{"sliding wall", true, 60, 0.2, 0.7, 1, 0.23}})
+    check_ledger<Viscoelastic>(k);
+  for (const LedgerCase& k : {LedgerCase{"sticky wall", true, 35, 1e3, 0.7, 2, 1.25},
+                              LedgerCase{"sliding wall", true, 80, 0.1, 0.7, 2, 0.06},
+                              LedgerCase{"oblique pair", false, 60, 0.3, 0.7, 2, 0.48}})
+    check_ledger<Walton>(k);
+  for (const LedgerCase& k : {LedgerCase{"sticky wall, e_t = e_n", true, 35, inf, 0.9, 2, 1.51},
+                              LedgerCase{"sticky wall, e_t != e_n", true, 35, inf, 0.7, 1, 0.04},
+                              LedgerCase{"sliding wall", true, 80, 0.1, 0.7, 2, 0.105},
+                              LedgerCase{"oblique pair", false, 60, 0.3, 0.7, 2, 0.61}})
+    check_ledger<Pournin>(k);
+}
+
+// Eq. (8) while the viscoelastic normal force is tensile, the last (2/pi) atan(|ln e|/pi) of the
+// contact (23 % at e_n = 0.3): no tangential force at all with a finite mu, and never more than
+// mu phi_n before. An oblique wall impact that slides, then sticks.
+BOOST_AUTO_TEST_CASE(no_friction_while_the_normal_force_is_tensile) {
+  collision::Config c = config(1.0 / 200, true, 30, 0.5);
+  c.spec.e_n = 0.3;
+  int tensile = 0, compressive = 0;
+  bool slid = false;
+  collision::run<Viscoelastic>(c, [&](const auto& sim) {
+    for (const auto& k : sim.wall_contacts()) {
+      const double ft = k.tangential.force.norm();
+      BOOST_REQUIRE_LE(ft, 0.5 * std::max(k.normal_force, 0.0) * (1 + 1e-12));
+      if (k.normal_force < 0) {
+        ++tensile;
+        BOOST_REQUIRE_EQUAL(ft, 0.0);
+      } else {
+        ++compressive;
+        slid = slid || k.tangential.state.branch == Branch::sliding;
+      }
+    }
+  });
+  BOOST_CHECK(slid);
+  BOOST_CHECK_CLOSE_FRACTION(double(tensile) / (tensile + compressive), 2 / pi * std::atan(-std::log(0.3) / pi), 0.05);
+}
+
+// Two unequal grains (radii 4 and 7 mm, masses 1:5.4), spinning, meet obliquely in 3D with
+// friction. Linear momentum is conserved to round-off (Newton's third law). Angular momentum
+// about the origin, L = sum m x ^ v + I w, changes over a kick of length h by
+// h sum (x ^ F + torque) = -h sum xi_n u_n ^ f (Eq. 17 puts the lever arm at R, not at the
+// overlapping contact point), and not at all over a drift: so, exactly, L(end) - L(0) =
+// -dt sum over steps of G, G = sum over contacts of xi_n u_n ^ f. And the contact lasts t_c
+// (the paper's model: its derived duration), which depends on m_eff of Eq. (19), not seen with
+// equal grains: the samples in contact span it to within two steps.
+struct PairScene : SceneTraits {};
+template <class Model>
+void unequal_pair(double angle_deg, bool spin) {
+  ContactSpec s;
+  s.e_n = 0.8; s.e_t = 0.6; s.t_c = 1e-4; s.mu = 0.3; s.alpha = 0.5; s.alpha_t = 0.3;
+  const auto p = Model::Params::calibrate(s);
+  const double dt = s.t_c / 200;
+  Simulator<Model, PairScene> sim(p, dt);
+  const double R1 = 0.004, R2 = 0.007, m1 = 2e-3, m2 = m1 * std::pow(R2 / R1, 3);
+  const Vec3 dir = Vec3(1, 0.3, -0.2).normalized();
+  const double th = angle_deg * pi / 180, v = 0.3;
+  const Vec3 side = dir.cross(Vec3::UnitZ()).normalized();
+  const Vec3 v_rel = -v * (std::cos(th) * dir + std::sin(th) * side);  // grain 2 relative to 1
+  const Vec3 x2 = (R1 + R2) * dir - (0.3 * s.t_c + 0.37 * dt) * v_rel;  // touches between samples
+  sim.particles.add(Vec3::Zero(), R1, m1, -m2 / (m1 + m2) * v_rel, spin ? Vec3(50, -20, 10) : Vec3::Zero());
+  sim.particles.add(x2, R2, m2, m1 / (m1 + m2) * v_rel, spin ? Vec3(-5, 30, 40) : Vec3::Zero());
+  auto momentum = [&] { return Vec3(m1 * sim.particles.v[0] + m2 * sim.particles.v[1]); };
+  auto angular = [&] {
+    Vec3 L = Vec3::Zero();
+    for (int k = 0; k < 2; ++k)
+      L += sim.particles.m[k] * sim.particles.x[k].cross(sim.particles.v[k]) + sim.particles.I[k] * sim.particles.w[k];
+    return L;
+  };
+  const Vec3 P0 = momentum(), L0 = angular();
+  Vec3 G = Vec3::Zero();
+  double t_first = -1, t_last = 0;
+  for (long n = 0; n < 2000; ++n) {
+    sim.step();
+    for (const auto& c : sim.pair_contacts()) {
+      G += c.overlap * c.u.cross(c.force);
+      const bool acting = std::is_same_v<Model, Walton> ? c.normal_force > 0 : true;
+      if (acting) { if (t_first < 0) t_first = sim.time; t_last = sim.time; }
+    }
+    if (t_first > 0 && sim.pair_contacts().empty()) break;
+  }
+  BOOST_REQUIRE(t_first > 0 && sim.pair_contacts().empty());
+  const double Lscale = m2 * (R1 + R2) * v + sim.particles.I[1] * 40;
+  BOOST_TEST_INFO(Model::name << " at " << angle_deg << " degrees");
+  BOOST_CHECK_SMALL((momentum() - P0).norm(), 1e-14 * m2 * v);
+  BOOST_CHECK_SMALL((angular() - L0 + dt * G).norm(), 1e-12 * Lscale);
+  BOOST_CHECK_GT((dt * G).norm(), 0.0);
+  double t_c = s.t_c;
+  if constexpr (std::is_same_v<Model, Pournin>) t_c = Pournin::single_contact_duration(p);
+  if (angle_deg == 0) {  // first and last samples in contact lie within a step of the events
+    BOOST_CHECK_LE(t_last - t_first, t_c + 1e-9 * dt);
+    BOOST_CHECK_GE(t_last - t_first, t_c - 2 * dt - 1e-9 * dt);
+  }
+}
+
+BOOST_AUTO_TEST_CASE_TEMPLATE(unequal_grains_conserve_momenta, Model, ThreeModels) {
+  unequal_pair<Model>(0, false);
+  unequal_pair<Model>(50, true);
+  unequal_pair<Model>(75, true);
+}
+
+// A viscoelastic contact closes between two samples: its ledger ends at (0, c xi'), the dashpot at
+// the closing rate, which is minus the separation speed: a tensile force c e_n v, for a wall as
+// for a grain pair. (The rate is the predicted one; it differs from the final velocity by the
+// last kick, a relative -2 ln(e) dt/t_c = 0.1 %.)
+BOOST_AUTO_TEST_CASE(viscoelastic_contact_closes_at_its_closing_rate) {
+  for (bool wall : {false, true}) {
+    collision::Config c = config(1.0 / 200, wall, 0, 0.5);
+    double phi_end = 0, m_eff = 0;
+    int closed = 0;
+    const auto r = collision::run<Viscoelastic>(c, [&](const auto& sim) {
+      for (const auto& k : wall ? sim.closed_wall_contacts() : sim.closed_pairs()) {
+        phi_end = k.normal.phi;
+        m_eff = k.m_eff;
+        ++closed;
+      }
+    });
+    BOOST_TEST_INFO((wall ? "wall" : "pair"));
+    BOOST_REQUIRE_EQUAL(closed, 1);
+    const double c_n = Viscoelastic::Params::calibrate(c.spec).cn * m_eff;
+    BOOST_CHECK_CLOSE_FRACTION(phi_end, -c_n * r.e_n * c.speed, 0.005);
+  }
+}
+
+// Grains that go through each other stop the run (Simulator::check_contact): (1) a contact so soft
+// for the impact that the overlap would reach 0.7 R (t_c chosen so that v/omega = 0.7 R, omega
+// the loading branch's frequency) must stop, at 0.35 R it must not; (2) a grazing impact
+// (impact parameter 1.5 R, so the overlap stays below 0.25 R) at a speed of two radii per step,
+// sampled at 0.92 R before and 1.08 R after the closest approach: the normal turns by 66 degrees
+// in one step, and that must stop the run too.
+BOOST_AUTO_TEST_CASE_TEMPLATE(grains_going_through_each_other_stop_the_run, Model, ThreeModels) {
+  auto fails = [](const collision::Config& c, const std::string& why) {
+    try {
+      collision::run<Model>(c);
+    } catch (const std::runtime_error& e) {
+      BOOST_TEST_INFO(e.what());
+      BOOST_CHECK(std::string(e.what()).find(why) != std::string::npos);
+      return true;
+    }
+    return false;
+  };
+  for (double depth : {0.7, 0.35}) {
+    collision::Config c = config(1.0 / 200, false, 0, 0.5);
+    const double w = c.speed / (depth * c.radius);  // Walton: omega_1 = pi (1 + e)/(2 t_c), else pi/t_c
+    c.spec.t_c = pi / w * (std::is_same_v<Model, Walton> ? (1 + c.spec.e_n) / 2 : 1.0);
+    c.dt = c.spec.t_c / 200;
+    BOOST_TEST_INFO("overlap about " << depth << " R");
+    BOOST_CHECK_EQUAL(fails(c, "more than half a radius"), depth > 0.5);
+  }
+  collision::Config c = config(1.0 / 200, false, std::asin(0.75) * 180 / pi, 0.5);
+  c.speed = 2 * c.radius / c.dt;
+  c.touch_phase = 0.8;
+  BOOST_CHECK(fails(c, "turned by more than 45 degrees"));
+}
+
+// Between two grains the contact plane turns during the impact (by about 10 degrees here), and
+// the spring is carried with it and loaded by -v_c,t dt at mid-step (src/kinematics.hpp,
+// Simulator::evaluate): a symmetric split, hence second order. The measured e_t of a sticky
+// oblique pair impact (Walton, whose law is second order on its own) converges to its dt -> 0
+// value (taken at dt = t_c/6400, whose own error is below 1e-7) at order 2, within the
+// (omega dt)^2/2 of the other quantities.
+BOOST_AUTO_TEST_CASE(pair_tangential_restitution_is_second_order) {
+  const double ref = collision::run<Walton>(config(1.0 / 6400, 0.5, false, 35, 1e3)).e_t;
+  check_convergence("walton pair e_t", 2, continuous, [&](double h, double ph) {
+    return collision::run<Walton>(config(h, ph, false, 35, 1e3)).e_t - ref;
+  });
 }

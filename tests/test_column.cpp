@@ -36,13 +36,62 @@ BOOST_AUTO_TEST_CASE_TEMPLATE(single_contacts_dissipate_one_minus_e2, Model, Mod
   }
 }
 
-// The energy ledger closes: every joule the grains lose is booked on a contact.
+// The energy ledger closes: every joule the grains lose is booked on a contact. (epsilon itself
+// is checked against hard spheres below.)
 BOOST_AUTO_TEST_CASE_TEMPLATE(energy_balance_closes, Model, Models) {
   for (double gap : {0.0, 1e-6, 2e-5, 5e-4}) {
     const auto r = column::run<Model>(config(gap));
     BOOST_TEST_INFO("gap " << gap);
     BOOST_CHECK_SMALL(r.energy_balance_error, 1e-8);
-    BOOST_CHECK(r.epsilon > 0 && r.epsilon < 1);
+  }
+}
+
+// At l_i = 5e-4 m every contact is a binary collision of two beads (or a bead and the plate) that
+// ends before the next begins, so epsilon is that of inelastic hard spheres with restitution e_n,
+// computed here event by event (100 collisions). The soft contacts restitute e_n only to the
+// integrator's error: measured at dt = t_c/72 and t_c/145, epsilon agrees to 4e-5 (Walton, the
+// paper's model) and 0.24 dt/t_c (viscoelastic, first order); we allow 1e-4 and 0.36 dt/t_c.
+double hard_sphere_epsilon(const column::Config& c, int& collisions) {
+  const int n = c.beads;
+  const double R = c.radius, e = c.spec.e_n;
+  std::vector<double> z(n), v(n, c.v0);
+  for (int k = 0; k < n; ++k) z[k] = R + c.gap + k * (2 * R + c.gap);
+  auto ke = [&] { double s = 0; for (double x : v) s += 0.5 * x * x; return s; };
+  const double ke0 = ke();
+  for (collisions = 0;; ++collisions) {
+    double t = 1e300;
+    int next = -2;  // -1: bead 0 on the plate, k: beads k-1 and k
+    if (v[0] < 0 && (z[0] - R) / -v[0] < t) { t = (z[0] - R) / -v[0]; next = -1; }
+    for (int k = 1; k < n; ++k)
+      if (v[k] < v[k - 1] && (z[k] - z[k - 1] - 2 * R) / (v[k - 1] - v[k]) < t) {
+        t = (z[k] - z[k - 1] - 2 * R) / (v[k - 1] - v[k]);
+        next = k;
+      }
+    if (next == -2) break;
+    for (int k = 0; k < n; ++k) z[k] += t * v[k];
+    if (next == -1) {
+      v[0] = -e * v[0];
+    } else {  // equal masses: the centre of mass keeps its velocity, the relative one turns by -e
+      const double cm = 0.5 * (v[next] + v[next - 1]), rel = v[next] - v[next - 1];
+      v[next] = cm - 0.5 * e * rel;
+      v[next - 1] = cm + 0.5 * e * rel;
+    }
+  }
+  return ke() / ke0;
+}
+
+BOOST_AUTO_TEST_CASE_TEMPLATE(single_contacts_match_hard_spheres, Model, Models) {
+  for (double h : {1.38 / 100, 1.38 / 200}) {
+    column::Config c = config(5e-4);
+    c.dt = h * c.spec.t_c;
+    const auto r = column::run<Model>(c);
+    int collisions = 0, episodes = 0;
+    const double hard = hard_sphere_epsilon(c, collisions);
+    for (const auto& k : r.contacts) episodes += k.episodes;
+    BOOST_TEST_INFO("dt = t_c * " << h << ": soft " << r.epsilon << ", hard " << hard);
+    BOOST_CHECK_EQUAL(episodes, collisions);
+    const double tol = std::is_same_v<Model, Viscoelastic> ? 0.36 * h : 1e-4;
+    BOOST_CHECK_SMALL(r.epsilon / hard - 1, tol);
   }
 }
 
@@ -69,24 +118,24 @@ BOOST_AUTO_TEST_CASE_TEMPLATE(epsilon_depends_on_gap_ratio_only, Model, Models) 
 }
 
 // The model's own account of dissipation (force-overlap areas) and the energy the grains lost
-// differ by velocity Verlet's energy error: at each reversal the law takes the last sample
-// before the maximum, when the grains still hold up to (omega dt)^2 of the contact's energy
-// as kinetic energy; kinks of the path add errors of the same order. So the error is at most
-// (omega dt)^2 of all the work brought, omega = pi/t_c. (Its order, erratic because it depends
-// on where maxima fall between samples, is measured on single collisions in test_collision.)
+// differ by velocity Verlet's energy error: second order for the hysteretic laws (the reversal
+// taken at the last sample before the maximum, the kinks), first order for the viscoelastic one
+// (its dashpot jumps at touch and release). Measured relative to the initial kinetic energy, over
+// six steps t_c/72 .. t_c/377 that put no event at a fixed place in the step (with t_c/dt an
+// integer every single contact lasts a whole number of steps and the viscoelastic errors at touch
+// and release cancel), at l_i = 0 and 5e-4 m: at most 1.2 (dt/t_c)^2 (Walton; the paper's model
+// 0.8) and 0.20 dt/t_c (viscoelastic). We allow 1.5 times that. (Its order, erratic because it
+// depends on where maxima fall between samples, is measured on single collisions in
+// test_collision.)
 BOOST_AUTO_TEST_CASE_TEMPLATE(path_energy_error_is_bounded_by_dt2, Model, Models) {
+  const bool visco = std::is_same_v<Model, Viscoelastic>;
   for (double gap : {0.0, 5e-4})
-    for (double h : {1.0 / 100, 1.0 / 200, 1.0 / 400}) {
+    for (double h : {1.38 / 100, 1.38 / 200, 1.38 / 400, 1.0618 / 100, 1.0618 / 200, 1.0618 / 400}) {
       column::Config c = config(gap);
       c.dt = h * c.spec.t_c;
       const auto r = column::run<Model>(c);
-      double brought = 0;
-      for (const auto& k : r.contacts) brought += k.work_in;
-      double bound = (pi * h) * (pi * h) * brought / r.ke_initial;
-      if (std::is_same_v<Model, Viscoelastic>)  // plus its dashpot jumps: first order
-        bound += 2 * 0.9 * (-std::log(0.9) * 1.9 * h) * brought / r.ke_initial;
       BOOST_TEST_INFO("gap " << gap << ", dt = t_c * " << h);
-      BOOST_CHECK_LE(std::abs(r.path_balance_error), bound);
+      BOOST_CHECK_LE(std::abs(r.path_balance_error), visco ? 1.5 * 0.20 * h : 1.5 * 1.2 * h * h);
     }
 }
 

@@ -52,17 +52,38 @@ BOOST_AUTO_TEST_CASE(spring_follows_a_rigid_rotation) {
   BOOST_CHECK_CLOSE_FRACTION(spring.norm(), spring0.norm(), 1e-12);
 }
 
-// Eq. (3) has the rotation u_n x du_n/dt only, which is normal to u_n: a rigid twist of the
-// pair about u_n itself does not turn the spring (README, "Eq. (3) and twisting"). As written:
-// spinning both grains about u_n leaves xi_t where it was.
+// Eq. (3) has the rotation u_n x du_n/dt only, which is normal to u_n: the spring turns with
+// the part of the pair's rotation normal to the line of centres, not with a twist about it
+// (README, "Eq. (3) and twisting"). A touching pair rotating rigidly at Omega about an oblique
+// axis (v_c = 0, equal radii): u_n precesses about Omega, and Eq. (3) turns xi_t at
+// u_n x u_n' = Omega - (Omega.u_n) u_n. In the frame turning with the pair, u_n is fixed and the
+// spring turns at -(Omega.u_n) about it, so after a time t
+//   xi_t(t) = R_Omega(Omega t) R_u0(-(Omega.u0) t) xi_t(0).
+// A transport that also followed the twist (as Yade's) would give R_Omega(Omega t) xi_t(0); one
+// that did nothing, xi_t(0).
 BOOST_AUTO_TEST_CASE(twist_about_the_normal_does_not_turn_the_spring) {
-  const double R = 0.01;
-  const Vec3 u = Vec3::UnitX(), om = 30.0 * u;  // both grains spin about the line of centres
-  const Vec3 vc = contact_velocity(u, Vec3::Zero(), Vec3::Zero(), om, om, R, R);
-  BOOST_CHECK_SMALL(vc.norm(), 1e-15);  // u x (R w) = 0 for w along u
-  const Vec3 spring0(0, 1e-6, 2e-6);
-  const Vec3 spring = transport_spring(spring0, u, u, vc, 1e-3).overlap;
-  BOOST_CHECK_SMALL((spring - spring0).norm(), 1e-20);
+  const double R = 0.01, W = 40.0, T = 0.05;  // two radians about the axis
+  const int n = 2000;
+  const double dt = T / n;
+  const Vec3 axis = Vec3(0.3, 0.4, 1).normalized(), om = W * axis;
+  const Vec3 u0 = Vec3(1, 0.2, 0.5).normalized();  // Omega.u0 != 0: a twist component
+  auto rot = [&](const Vec3& ax, double angle, const Vec3& x) { return Eigen::AngleAxisd(angle, ax) * x; };
+  const Vec3 spring0 = 1e-6 * u0.cross(Vec3(0, 1, 0)).normalized();
+  Vec3 spring = spring0;
+  for (int k = 0; k < n; ++k) {
+    const Vec3 u_old = rot(axis, W * k * dt, u0), u_new = rot(axis, W * (k + 1) * dt, u0);
+    const Vec3 u_mid = rot(axis, W * (k + 0.5) * dt, u0);
+    const Vec3 v1 = om.cross(-R * u_mid), v2 = om.cross(R * u_mid);  // centres at -R u, +R u
+    const Vec3 vc = contact_velocity(u_mid, v1, v2, om, om, R, R);
+    BOOST_REQUIRE_SMALL(vc.norm(), 1e-13);
+    spring = transport_spring(spring, u_old, u_new, vc, dt).overlap;
+  }
+  const Vec3 exact = rot(axis, W * T, rot(u0, -W * axis.dot(u0) * T, spring0));
+  // The midpoint split is second order: error ~ (W dt)^2 W T |xi| / 12 = 1.7e-7 |xi| here
+  // (observed 6e-8 |xi|).
+  BOOST_CHECK_SMALL((spring - exact).norm(), 3e-7 * spring0.norm());
+  BOOST_CHECK_GT((spring - rot(axis, W * T, spring0)).norm(), 0.5 * spring0.norm());  // not the twist
+  BOOST_CHECK_CLOSE_FRACTION(spring.norm(), spring0.norm(), 1e-11);  // rotations: round-off only
 }
 
 // Eq. (6): with u_n fixed, the spring is minus the time integral of the tangential v_c.

@@ -128,42 +128,64 @@ BOOST_AUTO_TEST_CASE(pournin_path_stays_between_2b_and_virgin_line) {
   }
 }
 
-// Single contact: Eqs. (26)-(27) give back e^2 of the energy brought, exactly.
+// Single contact: Eqs. (26)-(27) give back e^2 of the energy brought, exactly; the path reports
+// its branches: loading (1), then 2a above the knee xi_max (1 - e^2)/(1 - alpha), 2b below it.
 BOOST_AUTO_TEST_CASE(pournin_single_cycle_returns_e2_E) {
   for (double e : {0.2, 0.5, 0.9})
     for (double a_frac : {0.05, 0.5, 1.0}) {
-      const double e2 = e * e;
-      const PourninLaw::Coeffs c{1e5, a_frac * e2 * 1e5, e2};
+      const double e2 = e * e, alpha = a_frac * e2, knee = 1e-4 * (1 - e2) / (1 - alpha);
+      const PourninLaw::Coeffs c{1e5, alpha * 1e5, e2};
       PourninLaw::State s{};
-      for (int k = 1; k <= 100; ++k) PourninLaw::advance(c, s, 1e-6 * k);
+      for (int k = 1; k <= 100; ++k) {
+        PourninLaw::advance(c, s, 1e-6 * k);
+        BOOST_REQUIRE(s.branch == Branch::loading);
+      }
       const double E = s.E;
       BOOST_CHECK_CLOSE_FRACTION(E, 0.5 * 1e5 * 1e-8, 1e-12);
-      for (int k = 99; k >= 0; --k) PourninLaw::advance(c, s, 1e-6 * k);
+      for (int k = 99; k >= 0; --k) {
+        PourninLaw::advance(c, s, 1e-6 * k);
+        if (std::abs(1e-6 * k - knee) > 1e-9)
+          BOOST_REQUIRE(s.branch == (1e-6 * k > knee ? Branch::unloading : Branch::final_elastic));
+      }
       BOOST_CHECK_CLOSE_FRACTION(s.ledger.work_returned, e2 * E, 1e-12);
       BOOST_CHECK_CLOSE_FRACTION(s.ledger.dissipated(), (1 - e2) * E, 1e-12);
       BOOST_CHECK_EQUAL(s.clamped_chord + s.clamped_drop, 0);
     }
 }
 
-// The bound on alpha: above e^2, Eqs. (26)-(27) applied as printed make the single contact
-// give back more than it received (the knee falls beyond xi; the 2a line reaches xi = 0 with a
-// positive force). The area under that line is phi xi - k2a xi^2 / 2.
+// The bound on alpha, on the law's own numbers: load a contact to xi, take phi and E from its
+// state, and plan the unloading (Eqs. 26-27). At or below e^2 the knee is where the README derives
+// it, xi (1 - e^2)/(1 - alpha), and the 2a slope is k1 (1 - 2 alpha + alpha e^2)/(e^2 - alpha), no
+// fallback (at alpha = e^2, a vertical drop to 2b). Above e^2 Eqs. (26)-(27) as printed put the
+// knee beyond xi, and the 2a line reaches xi = 0 with a positive force: it would give back
+// phi xi - k2a xi^2 / 2 > E; plan() does not follow it (a drop to 2b, counted).
 BOOST_AUTO_TEST_CASE(alpha_above_e2_returns_more_than_brought) {
-  const double e2 = 0.81, k1 = 1.0, xi = 1.0, phi = k1 * xi, E = 0.5 * k1 * xi * xi;
-  for (double alpha : {0.82, 0.9, 0.95}) {
-    const double k2b = alpha * k1;
-    const double xx = (phi * xi - 2 * e2 * E) / (phi - k2b * xi);  // Eq. (27)
-    BOOST_CHECK_GT(xx, xi);
-    const double k2a = (phi - k2b * xx) / (xi - xx);                 // Eq. (26)
-    const double returned = phi * xi - 0.5 * k2a * xi * xi;         // never reaches the knee
-    BOOST_CHECK_GT(returned, E);
-  }
-  // At or below the bound the knee lies in [0, xi] and the law gives back e^2 E (see
-  // pournin_single_cycle_returns_e2_E).
-  for (double alpha : {0.1, 0.5, 0.81}) {
-    const double xx = (phi * xi - 2 * e2 * E) / (phi - alpha * k1 * xi);
-    BOOST_CHECK_GE(xx, 0.0);
-    BOOST_CHECK_LE(xx, xi * (1 + 1e-12));
+  const double e2 = 0.81, k1 = 1e5, xi = 1e-4;
+  for (double alpha : {0.1, 0.5, 0.81, 0.82, 0.9, 0.95}) {
+    BOOST_TEST_INFO("alpha " << alpha);
+    const PourninLaw::Coeffs c{k1, alpha * k1, e2};
+    PourninLaw::State s{};
+    for (int k = 1; k <= 100; ++k) PourninLaw::advance(c, s, xi * k / 100);
+    BOOST_REQUIRE_CLOSE_FRACTION(s.E, 0.5 * k1 * xi * xi, 1e-12);
+    BOOST_REQUIRE_CLOSE_FRACTION(s.phi, k1 * xi, 1e-12);
+    const PourninLaw::Unloading u = PourninLaw::plan(c, s.xi, s.phi, s.E);
+    if (alpha < e2) {
+      BOOST_CHECK_CLOSE_FRACTION(u.xx, xi * (1 - e2) / (1 - alpha), 1e-12);
+      BOOST_CHECK_CLOSE_FRACTION(u.k2a, k1 * (1 - 2 * alpha + alpha * e2) / (e2 - alpha), 1e-12);
+      BOOST_CHECK_EQUAL(u.chord + u.drop, 0);
+    } else if (alpha == e2) {  // the knee at xi: a vertical drop to 2b, not a clamp
+      BOOST_CHECK_EQUAL(u.xx, xi);
+      BOOST_CHECK_CLOSE_FRACTION(u.fr, alpha * k1 * xi, 1e-12);
+      BOOST_CHECK_CLOSE_FRACTION(u.k2a, alpha * k1, 1e-12);
+      BOOST_CHECK_EQUAL(u.chord + u.drop, 0);
+    } else {
+      const double xx = (s.phi * xi - 2 * e2 * s.E) / (s.phi - c.k2b * xi);  // Eq. (27)
+      const double k2a = (s.phi - c.k2b * xx) / (xi - xx);                    // Eq. (26)
+      BOOST_CHECK_GT(xx, xi);
+      BOOST_CHECK_GT(s.phi * xi - 0.5 * k2a * xi * xi, s.E);  // more than was brought
+      BOOST_CHECK_EQUAL(u.drop, 1);
+      BOOST_CHECK_EQUAL(u.xx, xi);
+    }
   }
 }
 
@@ -207,72 +229,110 @@ BOOST_AUTO_TEST_CASE(pournin_ratio_holds_for_net_energy_at_last_unloading) {
 }
 
 // Walton: a single cycle dissipates 1 - e^2 (e^2 = k1/k2); a cycle on the elastic line
-// dissipates nothing; reloading from the force-free zone starts at the plastic overlap.
+// dissipates nothing; and the README's reading of Eq. (13): reversals inside the force-free zone
+// (below the plastic overlap p, zero force), upwards or downwards, leave the elastic line where
+// it is, so reloading starts at p whatever the path did below it. (Read literally, Eq. 13 would
+// anchor the line at the last reversal, (xi, 0), and the force would start there.)
 BOOST_AUTO_TEST_CASE(walton_cycles) {
-  const double e = 0.8, k1 = 1e5, k2 = k1 / (e * e);
+  const double e = 0.8, k1 = 1e5, k2 = k1 / (e * e), top = 1e-4, p = top * (1 - e * e);
   const WaltonLaw::Coeffs c{k1, k2};
   WaltonLaw::State s{};
   auto go = [&](double from, double to) {
     for (int k = 1; k <= 40; ++k) WaltonLaw::advance(c, s, from + (to - from) * k / 40);
   };
-  go(0, 1e-4);
+  go(0, top);
   const double E = s.ledger.work_in;
-  go(1e-4, 0.8e-4);
-  go(0.8e-4, 1e-4);  // elastic: back on the same line
+  BOOST_CHECK_CLOSE_FRACTION(E, 0.5 * k1 * top * top, 1e-12);
+  BOOST_CHECK(s.branch == Branch::loading);
+  go(top, 0.8 * top);
+  BOOST_CHECK(s.branch == Branch::unloading);
+  BOOST_CHECK_CLOSE_FRACTION(s.phi, k1 * top - k2 * 0.2 * top, 1e-12);
+  go(0.8 * top, 0.9 * top);  // elastic reloading: back up the same line
+  BOOST_CHECK(s.branch == Branch::reloading);
+  BOOST_CHECK_CLOSE_FRACTION(s.phi, k1 * top - k2 * 0.1 * top, 1e-12);
+  go(0.9 * top, top);
   BOOST_CHECK_CLOSE_FRACTION(s.ledger.work_in - s.ledger.work_returned, E, 1e-12);
   BOOST_CHECK_CLOSE_FRACTION(s.ledger.dissipated(), E - 0.5 * s.phi * s.phi / k2, 1e-12);
-  BOOST_CHECK(s.branch == Branch::reloading || s.branch == Branch::loading);
-  go(1e-4, 0.0);
+  go(top, 0.0);
   BOOST_CHECK_CLOSE_FRACTION(s.ledger.dissipated() / E, 1 - e * e, 1e-12);
-  const double plastic = 1e-4 * (1 - k1 / k2);
   BOOST_CHECK(s.branch == Branch::force_free);
-  go(0.0, plastic * 0.999);
-  BOOST_CHECK_EQUAL(s.phi, 0.0);  // no force until the plastic overlap
-  go(plastic * 0.999, plastic * 1.5);
-  BOOST_CHECK_CLOSE_FRACTION(s.phi, k2 * plastic * 0.5, 1e-9);
+  BOOST_CHECK_EQUAL(s.phi, 0.0);
+  const Ledger before = s.ledger;
+  go(0.0, 0.6 * p);        // reversal at zero force, upwards
+  go(0.6 * p, 0.3 * p);    // and downwards, still force free
+  go(0.3 * p, 0.999 * p);  // up again: no force below the plastic overlap
+  BOOST_CHECK_EQUAL(s.phi, 0.0);
+  BOOST_CHECK(s.branch == Branch::force_free);
+  BOOST_CHECK_EQUAL(s.ledger.work_in, before.work_in);  // no work in the force-free zone
+  go(0.999 * p, 1.5 * p);
+  BOOST_CHECK_CLOSE_FRACTION(s.phi, k2 * 0.5 * p, 1e-9);
+  BOOST_CHECK(s.branch == Branch::reloading);
+  BOOST_CHECK_EQUAL(s.reversals, 6);
 }
 
 // Viscoelastic law on a smooth prescribed overlap xi = A (1 - cos w t), back at zero (a closed
-// cycle) every period: the ledger's dissipation is the dashpot's integral of c xi'^2 dt =
-// c A^2 w^2 T over two periods T. The ledger is a trapezoid in (xi, phi) on samples h apart,
-// whose relative error on this path is O((w h)^2); (w h)^2 bounds it with margin.
+// cycle) every period: at every instant, in - returned - stored is the dashpot's work so far,
+//   c A^2 w^2 (t/2 - sin(2 w t)/(4 w))   (c xi'^2 integrated),
+// since the spring's share, k xi^2 / 2, is what is stored. The ledger is a trapezoid in (xi, phi)
+// on samples h apart, whose relative error on this path is O((w h)^2); (w h)^2 bounds it with
+// margin (relative to the dashpot's work over a period, not to a value near zero).
 BOOST_AUTO_TEST_CASE(viscoelastic_ledger_is_dashpot_work) {
   const Viscoelastic::Params p = Viscoelastic::Params::calibrate(ContactSpec{0.7, 0.7, 1e-3});
-  const double m = 0.01, T = 1e-3, w = 2 * pi / T, A = 1e-5, h = T / 2000;
+  const double m = 0.01, T = 1e-3, w = 2 * pi / T, A = 1e-5, h = T / 2000, c = p.cn * m;
   Viscoelastic::NormalState s{};
+  auto dashpot = [&](double t) { return c * A * A * w * w * (0.5 * t - std::sin(2 * w * t) / (4 * w)); };
   for (int k = 0; k <= 4000; ++k) {
     const double t = k * h;
     Viscoelastic::normal_force(p, s, NormalGeometry{A * (1 - std::cos(w * t)), A * w * std::sin(w * t), m});
+    if (k % 250 == 0) {
+      BOOST_TEST_INFO("t = " << t);
+      BOOST_CHECK_SMALL(s.ledger.dissipated() - dashpot(t), (w * h) * (w * h) * dashpot(T));
+    }
   }
-  const double exact = p.cn * m * A * A * w * w * T;
-  BOOST_CHECK_CLOSE_FRACTION(s.ledger.dissipated(), exact, (w * h) * (w * h));
+  BOOST_CHECK_CLOSE_FRACTION(s.ledger.dissipated(), dashpot(2 * T), (w * h) * (w * h));
+  BOOST_CHECK_SMALL(s.ledger.stored, 1e-30);
   BOOST_CHECK_LE(s.ledger.work_returned, s.ledger.work_in);
   BOOST_CHECK_EQUAL(s.reversals, 3);
 }
 
 // --- tangential springs (models/scalar_tangential.hpp) -------------------------------------
 
+// Sliding (Eq. 8): the force stays at the limit, the spring is cut back to the virgin line's
+// point that carries it, and the ledger books the work of the force actually applied: the
+// trapezoid of the applied forces along the spring's length, step by step (on each sliding step
+// limit x the slip, the friction work). What is stored is only the cut spring.
 BOOST_AUTO_TEST_CASE(sliding_cuts_the_spring_to_the_coulomb_force) {
   const WaltonLaw::Coeffs c{1e5, 2e5};
   WaltonLaw::State s{};
   TangentialGeometry g;
   const double limit = 3.0;  // mu phi_n
+  double applied = 0.0, f_prev = 0.0, len_prev = 0.0;
+  int sliding = 0;
   for (int k = 1; k <= 100; ++k) {
     const Vec3 inc(1e-6, 0.5e-6, 0);
     g.increment = inc;
     g.overlap += inc;
+    const double len = g.overlap.norm();
     const Vec3 f = ScalarTangential<WaltonLaw>::force(c, s, g, limit);
+    applied += 0.5 * (f_prev + f.norm()) * (len - len_prev);
+    f_prev = f.norm();
+    len_prev = g.overlap.norm();
     BOOST_REQUIRE_LE(f.norm(), limit * (1 + 1e-12));
-    if (k * 1.118e-6 * c.k1 > limit * 1.01) {  // well past the limit: sliding
+    if (len * c.k1 > limit) {  // beyond the limit: sliding
+      ++sliding;
       BOOST_CHECK(s.branch == Branch::sliding);
       BOOST_CHECK_CLOSE_FRACTION(g.overlap.norm(), limit / c.k1, 1e-12);
       BOOST_CHECK_CLOSE_FRACTION(f.norm(), limit, 1e-12);
       BOOST_CHECK_SMALL((f.normalized() - g.overlap.normalized()).norm(), 1e-12);
+    } else {
+      BOOST_CHECK_CLOSE_FRACTION(f.norm(), c.k1 * len, 1e-12);
     }
   }
-  // The friction work is dissipated: what is stored is only the cut spring.
+  BOOST_CHECK_GT(sliding, 50);
+  BOOST_CHECK_CLOSE_FRACTION(s.ledger.work_in, applied, 1e-12);
+  BOOST_CHECK_EQUAL(s.ledger.work_returned, 0.0);
   BOOST_CHECK_CLOSE_FRACTION(s.ledger.stored, 0.5 * limit * limit / c.k2, 1e-12);
-  BOOST_CHECK_GT(s.ledger.dissipated(), 0.0);
+  BOOST_CHECK_CLOSE_FRACTION(s.ledger.dissipated(), applied - 0.5 * limit * limit / c.k2, 1e-12);
 }
 
 BOOST_AUTO_TEST_CASE(viscoelastic_sliding_state_reproduces_capped_force) {
@@ -324,4 +384,98 @@ BOOST_AUTO_TEST_CASE(walton_spring_with_no_force_slips_to_zero) {
   BOOST_CHECK_EQUAL(g.overlap.norm(), 0.0);
   const Vec3 f = move(-1e-6);  // loads at once in the opposite direction, on the virgin line
   BOOST_CHECK_CLOSE_FRACTION(f.x(), -c.k1 * 1e-6, 1e-12);
+}
+
+// Eq. (8) with a tensile normal force (the viscoelastic dashpot near the end of a contact): no
+// friction at all, for any finite mu; the viscoelastic spring is cut so that its law gives zero
+// (k xi + c xi' = 0), the scalar laws' springs to zero length. mu = inf has no limit at all.
+BOOST_AUTO_TEST_CASE(tensile_normal_force_carries_no_friction) {
+  BOOST_CHECK_EQUAL(coulomb_limit(0.3, -2.0), 0.0);
+  BOOST_CHECK_CLOSE_FRACTION(coulomb_limit(0.3, 2.0), 0.6, 1e-15);
+  BOOST_CHECK(std::isinf(coulomb_limit(std::numeric_limits<double>::infinity(), -2.0)));
+  const Viscoelastic::Params p = Viscoelastic::Params::calibrate(ContactSpec{0.3, 0.6, 1e-4, 0.3});
+  Viscoelastic::TangentialState vs{};
+  TangentialGeometry g;
+  g.m_t = 0.01;
+  g.rate = Vec3(0.05, 0, 0);
+  g.increment = g.overlap = Vec3(1e-6, 0, 0);
+  const Vec3 fv = Viscoelastic::tangential_force(p, vs, g, -1.0);
+  BOOST_CHECK_EQUAL(fv.norm(), 0.0);
+  BOOST_CHECK(vs.branch == Branch::sliding);
+  BOOST_CHECK_SMALL((p.kt * g.overlap + p.ct * g.rate).norm(), 1e-12 * (p.ct * g.rate).norm());
+  const WaltonLaw::Coeffs c{1e5, 2e5};
+  WaltonLaw::State ws{};
+  TangentialGeometry h;
+  h.increment = h.overlap = Vec3(0, 2e-6, 0);
+  const Vec3 fw = ScalarTangential<WaltonLaw>::force(c, ws, h, coulomb_limit(0.3, -1.0));
+  BOOST_CHECK_EQUAL(fw.norm(), 0.0);
+  BOOST_CHECK_EQUAL(h.overlap.norm(), 0.0);
+}
+
+// The paper's tangential spring after sliding restarts as a virgin loading to the cut point:
+// E = k1 cut^2 / 2 (what its law holds there), so unloading it to zero gives back e^2 E, as any
+// single unloading does (Eqs. 26-27).
+BOOST_AUTO_TEST_CASE(pournin_spring_after_sliding_gives_back_e2_of_its_cut_energy) {
+  const PourninLaw::Coeffs c{1e5, 0.3e5, 0.64};
+  const double limit = 3.0, cut = limit / c.k1;
+  PourninLaw::State s{};
+  TangentialGeometry g;
+  auto move = [&](double dx) {
+    g.increment = Vec3(dx, 0, 0);
+    g.overlap += g.increment;
+    return ScalarTangential<PourninLaw>::force(c, s, g, limit);
+  };
+  for (int k = 0; k < 60; ++k) move(1e-6);  // slides from 3e-5 on
+  BOOST_REQUIRE(s.branch == Branch::sliding);
+  BOOST_REQUIRE_CLOSE_FRACTION(g.overlap.x(), cut, 1e-12);
+  const double returned = s.ledger.work_returned;
+  for (int k = 0; k < 30; ++k) move(-1e-6);
+  BOOST_REQUIRE_SMALL(g.overlap.norm(), 1e-18);
+  BOOST_CHECK_CLOSE_FRACTION(s.ledger.work_returned - returned, c.e2 * 0.5 * c.k1 * cut * cut, 1e-9);
+  BOOST_CHECK_EQUAL(s.clamped_chord + s.clamped_drop, 0);
+}
+
+// A viscoelastic contact that opens at rate v starts its ledger at the dashpot's jump (0, c v):
+// along xi = v t the force k xi + c v is linear in xi, so the trapezoids are exact and the work
+// is k X^2/2 + c v X. The same in the tangential direction.
+BOOST_AUTO_TEST_CASE(viscoelastic_ledger_starts_at_the_dashpot_jump) {
+  const Viscoelastic::Params p = Viscoelastic::Params::calibrate(ContactSpec{0.5, 0.6, 1e-4, 0.5});
+  const double m = 0.01, v = 0.2, h = 1e-7, X = 50 * v * h;
+  Viscoelastic::NormalState s{};
+  for (int k = 1; k <= 50; ++k) Viscoelastic::normal_force(p, s, NormalGeometry{v * h * k, v, m});
+  BOOST_CHECK_CLOSE_FRACTION(s.ledger.work_in, 0.5 * p.kn * m * X * X + p.cn * m * v * X, 1e-12);
+  Viscoelastic::TangentialState t{};
+  TangentialGeometry g;
+  g.m_t = m;
+  g.rate = Vec3(0, v, 0);
+  for (int k = 1; k <= 50; ++k) {
+    g.increment = Vec3(0, v * h, 0);
+    g.overlap += g.increment;
+    Viscoelastic::tangential_force(p, t, g, 1e6);
+  }
+  BOOST_CHECK(t.branch == Branch::none);  // never at the Coulomb limit
+  BOOST_CHECK_CLOSE_FRACTION(t.ledger.work_in, 0.5 * p.kt * m * X * X + p.ct * m * v * X, 1e-12);
+}
+
+// After a reloading, Eq. (27) can put the knee below zero (e^2 E > phi xi / 2: more to give back
+// than the chord to the origin holds); the law then unloads along that chord, phi = phi_r x/xi_r,
+// giving back phi_r xi_r / 2, and counts it (README, "knee outside [0, xi]").
+BOOST_AUTO_TEST_CASE(pournin_unloads_along_the_chord_when_the_knee_is_negative) {
+  const PourninLaw::Coeffs c{1e5, 0.405e5, 0.81};
+  PourninLaw::State s{};
+  auto go = [&](double from, double to, int n) {
+    for (int k = 1; k <= n; ++k) PourninLaw::advance(c, s, from + (to - from) * k / n);
+  };
+  go(0, 1e-4, 50);
+  go(1e-4, 0.5e-4, 50);
+  go(0.5e-4, 0.55e-4, 20);  // reloading at k(1)
+  const double xr = s.xi, fr = s.phi, returned = s.ledger.work_returned;
+  BOOST_REQUIRE_GT(c.e2 * s.E, 0.5 * fr * xr);
+  for (int k = 1; k <= 55; ++k) {
+    const double x = xr * (55 - k) / 55;
+    PourninLaw::advance(c, s, x);
+    BOOST_REQUIRE_SMALL(s.phi - fr * x / xr, 1e-12 * fr);
+  }
+  BOOST_CHECK_EQUAL(s.clamped_chord, 1);
+  BOOST_CHECK_CLOSE_FRACTION(s.ledger.work_returned - returned, 0.5 * fr * xr, 1e-12);
 }
