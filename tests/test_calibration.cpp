@@ -111,7 +111,7 @@ BOOST_AUTO_TEST_CASE_TEMPLATE(bad_parameters_are_refused, Model, Models) {
     refused<Model>(spec(e, 0.5, 1e-4), "--e-n");
     refused<Model>(spec(0.9, e, 1e-4), "--e-t");
   }
-  for (double t : {0.0, -1e-4, NaN, inf}) refused<Model>(spec(0.9, 0.5, t), "--t-c");
+  for (double t : {0.0, -1e-4, NaN, inf, 1e-300, 1e151}) refused<Model>(spec(0.9, 0.5, t), "--t-c");  // 1/t_c^2 must stay finite
   for (double mu : {-0.1, NaN}) refused<Model>(spec(0.9, 0.5, 1e-4, mu), "--mu");
   // Limits that are allowed.
   BOOST_CHECK_NO_THROW(Model::Params::calibrate(spec(1.0, 1.0, 1e-4, inf, 0.25)));
