@@ -13,7 +13,9 @@ namespace dem {
 // off between samples, and near that limit a single elastic collision can come out 20 % faster
 // at omega dt = 1.3 or 2.5 times faster at 1.9 (measured, tests/test_collision.cpp): a dense
 // packing would heat up without bound. We therefore refuse omega dt > 0.3 (a contact of duration
-// pi/omega spans at least ~10 steps), where the restitution error of one collision stays near 1 %.
+// pi/omega spans at least ~10 steps), where the restitution error of one collision stays within
+// 1 % for the hysteretic laws; the viscoelastic one is first order, up to 10 % there (measured,
+// allowed_step_error in tests/test_collision.cpp).
 inline constexpr double resolved_fraction = 0.15;  // of 2/omega: omega dt <= 0.3
 
 inline double allowed_time_step(double critical) { return resolved_fraction * critical; }
