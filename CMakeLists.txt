@@ -42,11 +42,13 @@ target_link_libraries(dem_engine INTERFACE Eigen3::Eigen Boost::program_options
 set(DEM_MODELS
   viscoelastic:Viscoelastic
   walton:Walton
-  pournin:Pournin)
+  pournin:Pournin
+  pournin_gross:PourninGross)
 set(DEM_CASES
   collision
   column
-  bead_on_plane)
+  bead_on_plane
+  benchmark)
 
 foreach(model ${DEM_MODELS})
   string(REPLACE ":" ";" parts ${model})
