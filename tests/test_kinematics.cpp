@@ -2,6 +2,9 @@
 #define BOOST_TEST_MODULE kinematics
 #include <boost/test/unit_test.hpp>
 
+#include <map>
+#include <random>
+
 #include "models/walton.hpp"
 #include "src/kinematics.hpp"
 #include "src/simulator.hpp"
@@ -110,4 +113,74 @@ BOOST_AUTO_TEST_CASE(spring_of_an_initial_overlap_starts_at_zero) {
   // -v_c,t dt, v_c,t = 0.1 m/s along y at mid-step (the force of the first step changes it by
   // a relative 1e-6 or so).
   BOOST_CHECK_CLOSE_FRACTION(c.tangential.overlap.y(), -0.1 * 1e-7, 1e-4);
+}
+
+// Eq. (1) for every pair: the contacts the engine holds are exactly the pairs that overlap,
+// xi_n = R_i + R_j - |x_j - x_i| > 0, with the overlap it reports, at every step, found here by
+// brute force over all pairs (nearest periodic image). Grains fly at 20 m/s, half a skin every
+// 15 steps, so the neighbour lists are rebuilt often; the cell-grid scene is periodic along x and
+// y, holds a grain five times larger than the others, and re-sorts the grains in memory.
+struct CloudGrid : SceneTraits {
+  using Neighbours = CellGrid;
+  static constexpr std::array<bool, 3> periodic{true, true, false};
+};
+struct CloudPairs : SceneTraits {
+  using Neighbours = AllPairs;
+};
+template <class Scene>
+void contacts_are_the_overlapping_pairs(int n, bool large) {
+  ContactSpec spec;
+  spec.t_c = 1e-5;
+  spec.mu = 0.3;
+  Simulator<Walton, Scene> sim(Walton::Params::calibrate(spec), spec.t_c / 30);
+  const double R = 5e-4, L = 0.01;
+  sim.box = Box{Vec3::Zero(), Vec3(L, L, L)};
+  std::mt19937 rng(3);
+  std::uniform_real_distribution<double> u(0.0, 1.0);
+  auto& p = sim.particles;
+  if (large) p.add(Vec3(0.5 * L, 0.5 * L, 0.5 * L), 5 * R, 1e-3, Vec3(3, -2, 1));
+  while (static_cast<int>(p.size()) < n) {  // no overlap at the start
+    const Vec3 x(L * u(rng), L * u(rng), L * u(rng));
+    bool free = true;
+    for (std::size_t k = 0; k < p.size(); ++k) {
+      Vec3 d = x - p.x[k];
+      for (int a = 0; a < 3; ++a)
+        if (Scene::periodic[a]) d[a] -= L * std::round(d[a] / L);
+      free = free && d.norm() > R + p.R[k];
+    }
+    if (free) p.add(x, R, 1e-6, 20.0 * Vec3(u(rng) - 0.5, u(rng) - 0.5, u(rng) - 0.5).normalized());
+  }
+  if constexpr (Scene::periodic[0]) sim.resort_every = 3;
+  long seen = 0;
+  for (int step = 0; step < 300; ++step) {
+    sim.step();
+    std::map<std::pair<std::uint32_t, std::uint32_t>, double> want, got;
+    for (std::size_t i = 0; i < p.size(); ++i)
+      for (std::size_t j = 0; j < p.size(); ++j) {
+        if (p.id[j] <= p.id[i]) continue;
+        Vec3 d = p.x[j] - p.x[i];
+        for (int a = 0; a < 3; ++a)
+          if (Scene::periodic[a]) d[a] -= L * std::round(d[a] / L);
+        const double xi = p.R[i] + p.R[j] - d.norm();
+        if (xi > 0) want[{p.id[i], p.id[j]}] = xi;
+      }
+    for (const auto& c : sim.pair_contacts()) got[{p.id[c.i], p.id[c.j]}] = c.overlap;
+    BOOST_TEST_INFO("step " << step);
+    BOOST_REQUIRE_EQUAL(got.size(), want.size());
+    for (const auto& [pair, xi] : want) {
+      BOOST_REQUIRE(got.count(pair));
+      BOOST_REQUIRE_SMALL(got[pair] - xi, 1e-12 * R);
+    }
+    seen += static_cast<long>(want.size());
+  }
+  BOOST_TEST_MESSAGE(seen << " contacts over 300 steps, " << sim.neighbour_builds() << " neighbour builds");
+  BOOST_CHECK_GT(seen, 300);
+  BOOST_CHECK_GT(sim.neighbour_builds(), 10);
+}
+
+BOOST_AUTO_TEST_CASE(contacts_are_the_overlapping_pairs_cell_grid) {
+  contacts_are_the_overlapping_pairs<CloudGrid>(300, true);
+}
+BOOST_AUTO_TEST_CASE(contacts_are_the_overlapping_pairs_all_pairs) {
+  contacts_are_the_overlapping_pairs<CloudPairs>(80, false);
 }

@@ -188,7 +188,7 @@ BOOST_AUTO_TEST_CASE(alpha_above_e2_returns_more_than_brought) {
     for (int k = 1; k <= 100; ++k) PourninLaw::advance(c, s, xi * k / 100);
     BOOST_REQUIRE_CLOSE_FRACTION(s.E, 0.5 * k1 * xi * xi, 1e-12);
     BOOST_REQUIRE_CLOSE_FRACTION(s.phi, k1 * xi, 1e-12);
-    const PourninLaw::Unloading u = PourninLaw::plan(c, s.xi, s.phi, s.E);
+    const PourninLaw::Unloading u = PourninLaw::plan(c, s.xi, s.phi, e2 * s.E);  // T = e^2 E
     if (alpha < e2) {
       BOOST_CHECK_CLOSE_FRACTION(u.xx, xi * (1 - e2) / (1 - alpha), 1e-12);
       BOOST_CHECK_CLOSE_FRACTION(u.k2a, k1 * (1 - 2 * alpha + alpha * e2) / (e2 - alpha), 1e-12);
