@@ -218,7 +218,8 @@ BOOST_AUTO_TEST_CASE_TEMPLATE(coulomb_sliding_impulse, Model, HysteresisModels) 
 // The time-step guard against the error it lets through (each model's critical_time_step and
 // src/integrator.hpp). At the largest step the guard accepts, the worst restitution error over
 // 16 positions of first touch, measured over e_n = 0.1 .. 1 (the paper's model at alpha = 0.1,
-// 0.5 and 1 times e_n^2), relative to the target:
+// 0.5 and 1 times e_n^2; e_t = 1, so that the normal branch sets the step), relative to the
+// target:
 //   Walton and the paper's model: at most 1.0 % (the elastic limit e = 1); we allow 1.2 %;
 //   viscoelastic: first order (its dashpot jumps, -ln(e)(1 + e) dt/t_c), 1.0 % at e_n = 1 and
 //   up to 9.8 % at e_n = 0.5; we allow 1.25 times what is measured, per e_n (the table).
@@ -253,8 +254,10 @@ BOOST_AUTO_TEST_CASE_TEMPLATE(allowed_step_error, Model, ThreeModels) {
     for (double a_frac : {0.1, 0.5, 1.0}) {
       if (!std::is_same_v<Model, Pournin> && a_frac != 0.5) continue;
       collision::Config c = config(1.0, false, 0, 0.5);
-      c.spec.e_n = c.spec.e_t = e;
-      c.spec.alpha = c.spec.alpha_t = a_frac * e * e;
+      c.spec.e_n = e;
+      c.spec.alpha = a_frac * e * e;
+      c.spec.e_t = 1.0;  // the softest tangential branch: the normal one sets the step
+      c.spec.alpha_t = 0.5;
       const double err = worst_error<Model>(c, false, e) / e;
       BOOST_TEST_MESSAGE(Model::name << " e_n = " << e << ", alpha = " << c.spec.alpha << ": relative e_n error " << err);
       BOOST_TEST_INFO(Model::name << " e_n = " << e << ", alpha = " << c.spec.alpha);

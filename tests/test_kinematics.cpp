@@ -5,6 +5,7 @@
 #include <map>
 #include <random>
 
+#include "models/viscoelastic.hpp"
 #include "models/walton.hpp"
 #include "src/kinematics.hpp"
 #include "src/simulator.hpp"
@@ -183,4 +184,71 @@ BOOST_AUTO_TEST_CASE(contacts_are_the_overlapping_pairs_cell_grid) {
 }
 BOOST_AUTO_TEST_CASE(contacts_are_the_overlapping_pairs_all_pairs) {
   contacts_are_the_overlapping_pairs<CloudPairs>(80, false);
+}
+
+// The spring through the engine's contact loop (Eqs. 2, 3, 6 as Simulator::evaluate applies
+// them) against the exact solution, on a prescribed motion: contacts so soft (t_c = 1e4 s, no
+// damping) that the grains keep their velocities and spins, so grain 2 passes grain 1 on a straight line
+// (impact parameter 0.85 (R1 + R2): the normal turns by 64 degrees) while both spin in 3D. Then
+//   xi_t' = -(v_c - (v_c.u) u) + (u x u') x xi_t,  v_c = v + u x (R1 w1 + R2 w2),
+// integrated here with RK4 (1000 sub-steps per step) from the spring the engine holds at its
+// first step in contact (the contact opens between samples: that first increment is another
+// matter). The largest difference over the passage, relative to the largest spring, must fall
+// at second order in dt (the symmetric split: mid-step plane, mid-step velocities).
+BOOST_AUTO_TEST_CASE(spring_transport_is_second_order_along_a_passage) {
+  struct Loose : SceneTraits {};
+  ContactSpec spec;
+  spec.e_n = 1.0; spec.e_t = 1.0; spec.t_c = 1e4;  // no dashpot: forces of order 1e-7 m/s^2
+  spec.mu = std::numeric_limits<double>::infinity();
+  const double R1 = 4e-3, R2 = 6e-3, D = R1 + R2, b = 0.85 * D, v = 1.0;
+  const Vec3 vhat = Vec3(0.3, 1, -0.4).normalized(), nhat = vhat.cross(Vec3(1, 0, 0.2)).normalized();
+  const Vec3 w1(30, -10, 20), w2(-5, 25, 15), arm = R1 * w1 + R2 * w2;
+  const double T = 2 * std::sqrt(D * D - b * b) / v;  // time in contact
+  auto rhs = [&](double t, const Vec3& xi, const Vec3& d0) {
+    const Vec3 d = d0 + v * t * vhat, u = d.normalized();
+    const Vec3 du = (v * vhat - (v * vhat).dot(u) * u) / d.norm();
+    const Vec3 vc = v * vhat + u.cross(arm);
+    return Vec3(-(vc - vc.dot(u) * u) + u.cross(du).cross(xi));
+  };
+  std::vector<double> lh, le;
+  for (double n : {25.0, 50.0, 100.0, 200.0}) {
+    double worst = 0;
+    for (double phase : {0.13, 0.52, 0.81}) {
+      const double dt = T / n;
+      Simulator<Viscoelastic, Loose> sim(Viscoelastic::Params::calibrate(spec), dt);
+      const Vec3 d0 = b * nhat - (0.5 * T + (2 + phase) * dt) * v * vhat;  // touches 2 + phase steps in
+      sim.particles.add(Vec3::Zero(), R1, 1e-3, Vec3::Zero(), w1);
+      sim.particles.add(d0, R2, 3e-3, v * vhat, w2);
+      Vec3 xi = Vec3::Zero();
+      double t = -1, scale = 0, err = 0;
+      for (int k = 0; k < n + 10; ++k) {
+        sim.step();
+        if (sim.pair_contacts().empty()) { if (t >= 0) break; continue; }
+        const Vec3 engine = sim.pair_contacts()[0].tangential.overlap;
+        if (t < 0) {
+          xi = engine;
+        } else {
+          const int sub = 1000;
+          const double h = (sim.time - t) / sub;
+          for (int s = 0; s < sub; ++s) {  // RK4
+            const double ts = t + s * h;
+            const Vec3 k1 = rhs(ts, xi, d0), k2 = rhs(ts + h / 2, xi + h / 2 * k1, d0),
+                       k3 = rhs(ts + h / 2, xi + h / 2 * k2, d0), k4 = rhs(ts + h, xi + h * k3, d0);
+            xi += h / 6 * (k1 + 2 * k2 + 2 * k3 + k4);
+          }
+        }
+        t = sim.time;
+        scale = std::max(scale, xi.norm());
+        err = std::max(err, (engine - xi).norm());
+      }
+      BOOST_REQUIRE_GT(scale, 0.5 * v * T);
+      worst = std::max(worst, err / scale);
+    }
+    lh.push_back(std::log(1 / n));
+    le.push_back(std::log(worst));
+    BOOST_TEST_MESSAGE("dt = T/" << n << ": largest relative spring error " << worst);
+  }
+  const double order = (le.front() - le.back()) / (lh.front() - lh.back());
+  BOOST_TEST_INFO("observed order " << order);
+  BOOST_CHECK(order > 1.7 && order < 2.3);
 }
