@@ -8,6 +8,14 @@ if(NOT CMAKE_BUILD_TYPE)
   set(CMAKE_BUILD_TYPE Release)
 endif()
 set(CMAKE_CXX_FLAGS_RELEASE "-O3")
+# The contact loop is arithmetic on 3-vectors: AVX and FMA shorten it by a quarter (measured by
+# the benchmark). The build is always local, so the default targets this machine's CPU;
+# -DDEM_NATIVE=OFF builds portable binaries (e.g. to run them under valgrind, which does not
+# decode AVX-512).
+option(DEM_NATIVE "optimise for the building machine's CPU (-march=native)" ON)
+if(DEM_NATIVE)
+  add_compile_options(-march=native)
+endif()
 add_compile_options(-Wall -Wextra -Wpedantic)
 set(CMAKE_RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/bin)
 
@@ -48,7 +56,9 @@ set(DEM_CASES
   collision
   column
   bead_on_plane
-  benchmark)
+  benchmark
+  deposition
+  impact)
 
 foreach(model ${DEM_MODELS})
   string(REPLACE ":" ";" parts ${model})
@@ -67,3 +77,15 @@ endforeach()
 
 enable_testing()
 add_subdirectory(tests)
+
+# LAMMPS adapter (src/lammps, issue 11): build/bin/lmp-dem and its tests, only when Debian's
+# liblammps-dev (with its MPI) and fmt are installed. Nothing else needs them.
+find_package(LAMMPS CONFIG QUIET)
+find_package(fmt QUIET)
+if(LAMMPS_FOUND AND fmt_FOUND)
+  message(STATUS "LAMMPS ${LAMMPS_VERSION} found: building lmp-dem")
+  add_subdirectory(src/lammps)
+  add_subdirectory(tests/lammps)
+else()
+  message(STATUS "liblammps-dev not found: lmp-dem is not built")
+endif()

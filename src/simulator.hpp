@@ -93,7 +93,6 @@ struct Slot {
   Vec3 u = Vec3::UnitX();  // u_n at the last evaluation, Eq. (1)
   double m_eff = 0, m_t = 0;  // Eqs. (19)-(20), fixed when the contact opens
   [[no_unique_address]] std::conditional_t<Work, double, NoWork> work{};
-  bool active = false;     // the slot holds a contact
 };
 
 template <class Model>
@@ -162,15 +161,27 @@ class Simulator {
 
   // One time step; the integrator decides the order of kicks, drifts and forces.
   void step() {
-    if (steps == 0) {  // forces at t = 0; nothing has moved yet, so no spring increment
+    if (steps == 0 || restart_) {  // forces at t = 0; nothing has moved yet, so no spring increment
       prepare();
       spring_dt_ = 0.0;
       compute_forces();
+      restart_ = false;
     }
     spring_dt_ = dt;
     Integrator::step(*this);
     time += dt;
     ++steps;
+  }
+
+  // After grains were added or moved by hand between steps: the next step starts as the first
+  // one does (forces at the current positions, lists rebuilt; contact histories are kept).
+  void restart() { restart_ = true; }
+  // The energy ledger from now on: contact and gravity work start again from zero.
+  void reset_energy_ledger() {
+    closed_work_ = gravity_work_ = 0.0;
+    if constexpr (ledger)
+      for (auto* t : {&pairs_, &walls_})
+        for (auto& c : t->rec) c.work = 0.0;
   }
 
   // The contacts as records (i, j filled in), in slot order: grain by grain, partners
@@ -234,7 +245,7 @@ class Simulator {
     if constexpr (ledger)
       for (const auto* t : {&pairs_, &walls_})
         for (std::size_t e = 0; e < t->slots(); ++e)
-          if (t->rec[e].active) w += t->rec[e].work;
+          if (t->on[e]) w += t->rec[e].work;
     return w;
   }
   double gravity_work() const { return gravity_work_; }
@@ -281,23 +292,74 @@ class Simulator {
       });
     }
   }
-  void compute_forces() {
+  void compute_forces() { compute_forces_then_kick(0.0); }
+
+  // Fused primitives: the same arithmetic in fewer passes over the grains' arrays (which do
+  // not fit in cache on a dense scene). kick_drift(h) is kick(h/2), drift(h),
+  // predict_rates(h/2); compute_forces_then_kick(h) is compute_forces(), kick(h). With the
+  // energy ledger on they are just that sequence (the ledger books each kick).
+  void kick_drift(double h) {
+    if constexpr (ledger) {
+      kick(0.5 * h);
+      drift(h);
+      predict_rates(0.5 * h);
+    } else {
+      Particles& p = particles;
+      const long n = static_cast<long>(p.size());
+      const double hk = 0.5 * h;
+      auto body = [&](long k) {
+        const double a = hk * p.inv_m[k];
+        p.v[k] += a * p.f[k];
+        if constexpr (rotation) p.w[k] += (hk * p.inv_I[k]) * p.t[k];
+        p.x[k] += h * p.v[k];
+        if constexpr (needs_rate) {
+          p.v_rate[k] = p.v[k] + a * p.f[k];
+          if constexpr (rotation) p.w_rate[k] = p.w[k] + (hk * p.inv_I[k]) * p.t[k];
+        }
+        return (p.x[k] - p.x_build[k]).squaredNorm();
+      };
+      double worst = 0;
+      if (n > parallel_grains) {
+#pragma omp parallel for schedule(static) reduction(max : worst)
+        for (long k = 0; k < n; ++k) worst = std::max(worst, body(k));
+      } else {
+        for (long k = 0; k < n; ++k) worst = std::max(worst, body(k));
+      }
+      moved2_ = worst;
+    }
+  }
+  void compute_forces_then_kick(double h) {
     closed_pairs_.clear();
     closed_walls_.clear();
     pair_view_ok_ = wall_view_ok_ = false;
     if (needs_build()) build();
     evaluate_slots<false>(pairs_, closed_pairs_);
     if constexpr (Scene::walls) evaluate_slots<true>(walls_, closed_walls_);
-    gather();
+    if constexpr (ledger) {
+      gather(0.0);
+      if (h != 0.0) kick(h);
+    } else {
+      gather(h);
+    }
   }
 
  private:
-  // Below these sizes a loop runs on one thread: forking costs more than it saves.
-  static constexpr long parallel_grains = 4096, parallel_slots = 2048;
+  // Below these sizes a loop runs on one thread: a parallel region's fork and barrier cost a
+  // few microseconds on idle cores, far more when the cores are shared (threads then wait for
+  // each other), and a loop over 8192 grains or slots takes 0.1 - 0.5 ms.
+  static constexpr long parallel_grains = 8192, parallel_slots = 8192;
 
   using Table = ContactTable<SlotState>;
   Table pairs_, walls_;
   std::vector<Vec3> own_force_, own_arm_;  // per grain: the sums over its own row
+  // Column sums without a gather (see scatter_plan): per grain, +f and the arm of the slots
+  // whose partner it is, added by the thread of the lowest row block holding such a slot;
+  // the slots of other blocks pass through the exchange and are added after, in slot order.
+  std::vector<Vec3> col_force_, col_arm_;
+  std::vector<std::uint8_t> direct_;                  // per slot: scattered by its thread
+  std::vector<std::uint32_t> mixed_start_, mixed_slot_;  // per grain: its exchange slots
+  int plan_threads_ = 0;
+  bool plan_ok_ = false;  // false after every build
   std::vector<Record> closed_pairs_, closed_walls_;
   std::vector<std::vector<Record>> closed_parts_;
   typename CellGrid::Grid grid_;
@@ -308,6 +370,7 @@ class Simulator {
   double spring_dt_ = 0;  // time over which springs move in this evaluation (0 at t = 0)
   double moved2_ = 0;     // largest squared displacement since the last build
   long builds_ = 0;
+  bool restart_ = false;
 
   void prepare() {
     Particles& p = particles;
@@ -335,6 +398,7 @@ class Simulator {
 
   void build() {
     Particles& p = particles;
+    plan_ok_ = false;  // new rows: a new scatter plan
     if constexpr (any_periodic) {  // back into the box: a grain at hi comes back at lo
       const Vec3 L = box.length();
       for (std::size_t k = 0; k < p.size(); ++k)
@@ -392,19 +456,32 @@ class Simulator {
     if constexpr (rotation) return particles.R[k] * particles.R[k] * particles.inv_I[k]; else return 0.0;
   }
 
+  // The grains' arrays as raw pointers, taken once per loop: held in registers, they are not
+  // reloaded after every store (Eigen's vector stores may alias anything, a std::vector's own
+  // pointer included).
+  struct Hot {
+    const Vec3 *x, *v, *w, *vr, *wr;
+    const double *R, *m, *inv_m, *inv_I;
+  };
+  Hot hot() const {
+    const Particles& p = particles;
+    return {p.x.data(), p.v.data(), rotation ? p.w.data() : nullptr,
+            needs_rate ? p.v_rate.data() : p.v.data(), needs_rate && rotation ? p.w_rate.data() : nullptr,
+            p.R.data(), p.m.data(), p.inv_m.data(), p.inv_I.data()};
+  }
+
   // The heart of the contact loop, shared by grain-grain and grain-wall contacts: given u_n
   // and xi_n, evaluate the model on the slot's state and return f, the force on grain j
   // (Eq. 7). Grain 1 of the paper is i, grain 2 is j; for a wall, grain 1 is the wall (at
   // rest, no radius) and grain 2 is i.
   template <bool Wall>
-  [[gnu::always_inline]] Vec3 evaluate(const Params& prm, SlotState& c, const Vec3& u, double xi_n,
-                                       std::size_t i, std::size_t j) const {
-    const Particles& p = particles;
+  DEM_HOT Vec3 evaluate(const Hot& p, const Params& prm, SlotState& c, const Vec3& u, double xi_n,
+                        std::size_t i, std::size_t j) const {
     const std::size_t b = Wall ? i : j;  // grain 2
     NormalGeometry ng{xi_n, 0.0, c.m_eff};
     if constexpr (needs_rate) {
-      Vec3 dv = vr(b);
-      if constexpr (!Wall) dv -= vr(i);
+      Vec3 dv = p.vr[b];
+      if constexpr (!Wall) dv -= p.vr[i];
       ng.rate = -dv.dot(u);  // Eq. (5)
     }
     const double phi = Model::normal_force(prm, c.normal, ng);
@@ -423,11 +500,11 @@ class Simulator {
       const TransportedSpring s = transport_spring(c.tangential.overlap, c.u, u, vc, spring_dt_);
       TangentialGeometry tg{s.overlap, s.increment, Vec3::Zero(), c.m_t};
       if constexpr (needs_rate) {  // Eq. (6), with the predicted velocities
-        Vec3 vcr = vr(b), armr = Vec3::Zero();
-        if constexpr (rotation) armr = p.R[b] * wr(b);
+        Vec3 vcr = p.vr[b], armr = Vec3::Zero();
+        if constexpr (rotation) armr = p.R[b] * p.wr[b];
         if constexpr (!Wall) {
-          vcr -= vr(i);
-          if constexpr (rotation) armr += p.R[i] * wr(i);
+          vcr -= p.vr[i];
+          if constexpr (rotation) armr += p.R[i] * p.wr[i];
         }
         if constexpr (rotation) vcr += u.cross(armr);
         tg.rate = -tangential_part(vcr, u);
@@ -489,21 +566,91 @@ class Simulator {
     return r;
   }
 
+  // Rows are split into T contiguous blocks, [n t / T, n (t + 1) / T), one per thread.
+  static std::size_t block_begin(std::size_t n, int t, int T) { return n * t / T; }
+  static int block_of(std::size_t r, std::size_t n, int T) {
+    int t = static_cast<int>(r * T / std::max<std::size_t>(n, 1));
+    while (t + 1 < T && block_begin(n, t + 1, T) <= r) ++t;
+    while (t > 0 && block_begin(n, t, T) > r) --t;
+    return t;
+  }
+  // Which pair slots scatter their force straight into the partner's column sum. Grain k's
+  // column sum is, for any T, the sum from zero of its column slots' forces in ascending slot
+  // order. The thread of the lowest block holding one of k's column slots adds those of its
+  // own block in order while it runs; slots of higher blocks (there are few: grains are
+  // sorted along a space-filling curve, so partners are mostly in the same block) go through
+  // the exchange and are added, in order, by the gather. Same additions in the same order:
+  // bitwise the same result on any number of threads, and no gather at all on one.
+  void scatter_plan(int T) {
+    if (T == plan_threads_ && plan_ok_) return;
+    plan_threads_ = T;
+    plan_ok_ = true;
+    const Table& P = pairs_;
+    const std::size_t n = P.grains();
+    std::vector<int> first_block(n, -1), row_block(n);
+    for (std::size_t i = 0; i < n; ++i) row_block[i] = block_of(i, n, T);
+    for (std::size_t i = 0; i < n; ++i)
+      for (std::uint32_t e = P.rows.row[i]; e < P.rows.row[i + 1]; ++e) {
+        int& b = first_block[P.rows.other[e]];
+        if (b < 0) b = row_block[i];  // rows ascend: the first seen is the lowest block
+      }
+    direct_.assign(P.slots(), 1);
+    for (std::size_t i = 0; i < n; ++i)
+      for (std::uint32_t e = P.rows.row[i]; e < P.rows.row[i + 1]; ++e)
+        direct_[e] = row_block[i] == first_block[P.rows.other[e]];
+    mixed_start_.assign(n + 1, 0);
+    mixed_slot_.clear();
+    for (std::size_t k = 0; k < n; ++k) {
+      for (std::uint32_t c = P.col[k]; c < P.col[k + 1]; ++c)
+        if (!direct_[P.col_slot[c]]) mixed_slot_.push_back(P.col_slot[c]);
+      mixed_start_[k + 1] = static_cast<std::uint32_t>(mixed_slot_.size());
+    }
+    col_force_.assign(n, Vec3::Zero());
+    col_arm_.assign(n, Vec3::Zero());
+  }
+
   // The slot loop, for grain pairs or grain-wall pairs: overlap, evaluate in place, exchange.
   template <bool Wall>
   void evaluate_slots(Table& T, std::vector<Record>& closed) {
-    const Particles& p = particles;
     const long n = static_cast<long>(T.grains());
     std::array<Vec3, 27> shift;  // the periodic images, looked up per slot
     for (std::uint8_t k = 0; k < 27; ++k) shift[k] = image_shift(k, box.length());
     // The first slot (lowest index) where grains go through each other, times 2, plus 1 when
     // it is because the normal turned: a deterministic choice for the error message.
     std::uint64_t bad = std::numeric_limits<std::uint64_t>::max();
+    const Hot p = hot();
+    const std::uint32_t* row_start = T.rows.row.data();
+    const std::uint32_t* other = T.rows.other.data();
+    const std::uint8_t* image = T.rows.image.data();
+    SlotState* rec = T.rec.data();
+    std::uint8_t* on = T.on.data();
+    Exchange* out = T.out.data();
+#ifdef _OPENMP
+    const int nt = static_cast<long>(T.slots()) > parallel_slots ? omp_get_max_threads() : 1;
+#else
+    const int nt = 1;
+#endif
+    Vec3* own_force = nullptr;
+    Vec3* own_arm_of = nullptr;
+    Vec3* col_force = nullptr;
+    Vec3* col_arm = nullptr;
+    const std::uint8_t* direct = nullptr;
+    if constexpr (!Wall) {
+      own_force_.resize(n);
+      if constexpr (rotation && tangential) own_arm_.resize(n);
+      own_force = own_force_.data();
+      own_arm_of = own_arm_.data();
+      scatter_plan(nt);
+      col_force = col_force_.data();
+      col_arm = col_arm_.data();
+      direct = direct_.data();
+    }
+    const Params& prm = Wall ? wall_params : params;
     auto row = [&](long i, std::vector<Record>& mine, std::uint64_t& worst) {
       Vec3 own_f = Vec3::Zero(), own_arm = Vec3::Zero();
-      for (std::uint32_t e = T.rows.row[i]; e < T.rows.row[i + 1]; ++e) {
-        const std::uint32_t j = T.rows.other[e];
-        SlotState& c = T.rec[e];
+      for (std::uint32_t e = row_start[i]; e < row_start[i + 1]; ++e) {
+        const std::uint32_t j = other[e];
+        SlotState& c = rec[e];
         double xi_n, r_min;
         Vec3 u;
         if constexpr (Wall) {
@@ -513,7 +660,7 @@ class Simulator {
           r_min = p.R[i];
         } else {
           Vec3 d = p.x[j] - p.x[i];
-          if constexpr (any_periodic) d += shift[T.rows.image[e]];
+          if constexpr (any_periodic) d += shift[image[e]];
           const double reach = p.R[i] + p.R[j], r2 = d.squaredNorm();
           xi_n = 0.0;
           if (r2 < reach * reach) {
@@ -524,9 +671,9 @@ class Simulator {
           r_min = std::min(p.R[i], p.R[j]);
         }
         if (xi_n > 0.0) {
-          if (!c.active) {
+          if (!on[e]) {
             c = SlotState{};
-            c.active = true;
+            on[e] = 1;
             c.u = u;
             if constexpr (!Wall) {
               c.m_eff = 1.0 / (p.inv_m[i] + p.inv_m[j]);
@@ -537,42 +684,48 @@ class Simulator {
             }
           }
           const bool jumped = c.u.dot(u) < std::sqrt(0.5);
-          const Vec3 f = evaluate<Wall>(Wall ? wall_params : params, c, u, xi_n, i, j);
-          T.out[e].f = f;
-          if constexpr (rotation && tangential) T.out[e].arm = -u.cross(f);
-          if constexpr (!Wall) {  // the row's own grain gathers here (see gather)
-            own_f -= f;
-            if constexpr (rotation && tangential) own_arm += T.out[e].arm;
+          const Vec3 f = evaluate<Wall>(p, prm, c, u, xi_n, i, j);
+          out[e].f = f;  // kept for observers and the energy ledger
+          Vec3 arm = Vec3::Zero();
+          if constexpr (rotation && tangential) arm = -u.cross(f);
+          if constexpr (!Wall) {
+            own_f -= f;  // the row's own grain, in row order
+            if constexpr (rotation && tangential) own_arm += arm;
+            if (direct[e]) {  // the partner's column sum, in slot order (scatter_plan)
+              col_force[j] += f;
+              if constexpr (rotation && tangential) col_arm[j] += arm;
+            } else if constexpr (rotation && tangential) {
+              out[e].arm = arm;
+            }
+          } else if constexpr (rotation && tangential) {
+            out[e].arm = arm;
           }
           if (xi_n > 0.5 * r_min || jumped) worst = std::min(worst, 2 * std::uint64_t(e) + jumped);
-        } else if (c.active) {
+        } else if (on[e]) {
           close<Wall>(c, static_cast<std::uint32_t>(i), j, mine);
-          c.active = false;
-          T.out[e] = Exchange{};
+          on[e] = 0;
+          out[e] = Exchange{};
         }
       }
       if constexpr (!Wall) {
-        own_force_[i] = own_f;
-        if constexpr (rotation && tangential) own_arm_[i] = own_arm;
+        own_force[i] = own_f;
+        if constexpr (rotation && tangential) own_arm_of[i] = own_arm;
       }
     };
-    if constexpr (!Wall) {
-      own_force_.resize(n);
-      if constexpr (rotation && tangential) own_arm_.resize(n);
-    }
-#ifdef _OPENMP
-    const int nt = static_cast<long>(T.slots()) > parallel_slots ? omp_get_max_threads() : 1;
-#else
-    const int nt = 1;
-#endif
     closed_parts_.resize(std::max<std::size_t>(closed_parts_.size(), nt));
     for (auto& part : closed_parts_) part.clear();
     if (nt > 1) {
 #pragma omp parallel num_threads(nt) reduction(min : bad)
       {
-        std::vector<Record>& mine = closed_parts_[omp_get_thread_num()];
-#pragma omp for schedule(static)
-        for (long i = 0; i < n; ++i) row(i, mine, bad);
+        // Our own blocks (block_begin), not the runtime's: scatter_plan relies on them. Block b
+        // keeps its closed contacts in closed_parts_[b]; should the runtime give fewer threads
+        // than asked, each takes several blocks (a grain's column is still summed by one
+        // block at a time, in order).
+        const int t = omp_get_thread_num(), T_ = omp_get_num_threads();
+        for (int b = t; b < nt; b += T_) {
+          const long lo = static_cast<long>(block_begin(n, b, nt)), hi = static_cast<long>(block_begin(n, b + 1, nt));
+          for (long i = lo; i < hi; ++i) row(i, closed_parts_[b], bad);
+        }
       }
     } else {
       for (long i = 0; i < n; ++i) row(i, closed_parts_[0], bad);
@@ -603,10 +756,10 @@ class Simulator {
                              "; the grains go through each other (contact too soft for this impact: shorter --t-c or lower speed)");
   }
 
-  // Newton's third law and the torques of Eq. (17): each grain gathers, in a fixed order,
+  // Newton's third law and the torques of Eq. (17): each grain sums, in a fixed order,
   // gravity, -f of its own row's slots (summed by the slot loop, in row order), +f of its
-  // column's, +f of its walls'.
-  void gather() {
+  // column's (summed from zero in slot order: scatter_plan), +f of its walls'.
+  void gather(double kick_h) {
     Particles& p = particles;
     const long n = static_cast<long>(p.size());
     const Table& P = pairs_;
@@ -616,10 +769,19 @@ class Simulator {
       F += own_force_[k];
       Vec3 arm = Vec3::Zero();
       if constexpr (rotation && tangential) arm = own_arm_[k];
-      for (std::uint32_t s = P.col[k]; s < P.col[k + 1]; ++s) {
-        const Exchange& x = P.out[P.col_slot[s]];
-        F += x.f;
-        if constexpr (rotation && tangential) arm += x.arm;
+      Vec3 cf = col_force_[k], ca = Vec3::Zero();
+      if constexpr (rotation && tangential) ca = col_arm_[k];
+      for (std::uint32_t s = mixed_start_[k]; s < mixed_start_[k + 1]; ++s) {
+        const std::uint32_t e = mixed_slot_[s];
+        if (!P.on[e]) continue;
+        cf += P.out[e].f;
+        if constexpr (rotation && tangential) ca += P.out[e].arm;
+      }
+      F += cf;
+      col_force_[k].setZero();  // ready for the next step's scatter
+      if constexpr (rotation && tangential) {
+        arm += ca;
+        col_arm_[k].setZero();
       }
       if constexpr (Scene::walls)
         for (std::uint32_t e = W.rows.row[k]; e < W.rows.row[k + 1]; ++e) {
@@ -628,6 +790,10 @@ class Simulator {
         }
       p.f[k] = F;
       if constexpr (rotation) p.t[k] = p.R[k] * arm;
+      if (kick_h != 0.0) {  // as kick(h), fused
+        p.v[k] += (kick_h * p.inv_m[k]) * p.f[k];
+        if constexpr (rotation) p.w[k] += (kick_h * p.inv_I[k]) * p.t[k];
+      }
     });
   }
 
@@ -642,7 +808,7 @@ class Simulator {
     for (std::size_t i = 0; i < pairs_.grains(); ++i)
       for (std::uint32_t e = pairs_.rows.row[i]; e < pairs_.rows.row[i + 1]; ++e) {
         SlotState& c = pairs_.rec[e];
-        if (!c.active) continue;
+        if (!pairs_.on[e]) continue;
         const std::uint32_t j = pairs_.rows.other[e];
         const Vec3 vc = contact_velocity(c.u, mean_v(i), mean_v(j), mean_w(i), mean_w(j), p.R[i], p.R[j]);
         c.work -= h * pairs_.out[e].f.dot(vc);
@@ -651,7 +817,7 @@ class Simulator {
       for (std::size_t i = 0; i < walls_.grains(); ++i)
         for (std::uint32_t e = walls_.rows.row[i]; e < walls_.rows.row[i + 1]; ++e) {
           SlotState& c = walls_.rec[e];
-          if (!c.active) continue;
+          if (!walls_.on[e]) continue;
           const Vec3 vc = contact_velocity(c.u, Vec3::Zero(), mean_v(i), Vec3::Zero(), mean_w(i), 0.0, p.R[i]);
           c.work -= h * walls_.out[e].f.dot(vc);
         }
@@ -662,7 +828,7 @@ class Simulator {
 
   static std::size_t count_active(const Table& T) {
     std::size_t n = 0;
-    for (const SlotState& c : T.rec) n += c.active;
+    for (std::uint8_t o : T.on) n += o;
     return n;
   }
   template <bool Wall>
@@ -672,7 +838,7 @@ class Simulator {
       v.clear();
       for (std::uint32_t i = 0; i < T.grains(); ++i)
         for (std::uint32_t e = T.rows.row[i]; e < T.rows.row[i + 1]; ++e)
-          if (T.rec[e].active) v.push_back(record_of<Wall>(T, i, e));
+          if (T.on[e]) v.push_back(record_of<Wall>(T, i, e));
       ok = true;
     }
     return v;
