@@ -189,6 +189,39 @@ BOOST_AUTO_TEST_CASE(collision_across_the_periodic_boundary) {
   BOOST_CHECK_GT((inside.first[0] - Vec3(0.1, 0.01, 0)).norm(), 0.05);  // they did collide
 }
 
+// The same across each face of a box whose sides differ (L, 1.5 L, 2 L): each image is shifted
+// by its own axis's length (a cube cannot tell the axes apart). Same round-off bounds.
+BOOST_AUTO_TEST_CASE(collision_across_each_face_of_a_box) {
+  const double R = 1e-3, L = 0.012;  // 5 x 8 x 10 cells: the grid's limit for two grains
+  const Vec3 box(L, 1.5 * L, 2 * L);
+  auto run = [&](int a, bool across) {
+    Simulator<Viscoelastic, Gas> sim(Viscoelastic::Params::calibrate(spec()), 1e-6);
+    sim.box.hi = box;
+    const int b = (a + 1) % 3;
+    Vec3 c = 0.5 * box, e = Vec3::Zero(), side = Vec3::Zero();
+    if (across) c[a] = 0.0;
+    e[a] = 1.0;
+    side[b] = 0.3 * R;
+    auto wrap = [&](Vec3 x) {
+      for (int k = 0; k < 3; ++k) x[k] -= box[k] * std::floor(x[k] / box[k]);
+      return x;
+    };
+    sim.particles.add(wrap(c - 1.2 * R * e), R, 1e-5, 0.1 * e + 0.01 * side / R, Vec3(0, 0, 10));
+    sim.particles.add(wrap(c + 1.2 * R * e + side), R, 1e-5, -0.1 * e);
+    for (int k = 0; k < 4000; ++k) sim.step();
+    return std::pair{sim.particles.v, sim.particles.w};
+  };
+  for (int a = 0; a < 3; ++a) {
+    BOOST_TEST_INFO("across the face normal to axis " << "xyz"[a]);
+    const auto inside = run(a, false), across = run(a, true);
+    for (int k = 0; k < 2; ++k) {
+      BOOST_CHECK_SMALL((inside.first[k] - across.first[k]).norm(), 1e-12);
+      BOOST_CHECK_SMALL((inside.second[k] - across.second[k]).norm(), 1e-9);
+    }
+    BOOST_CHECK_GT(std::abs(inside.first[0][a] - 0.1), 0.05);  // they did collide
+  }
+}
+
 // Bitwise the same on one and two threads, with the grid, periodic images, walls and
 // re-sorting (the loops' blocks change with the thread count; no sum crosses a block).
 template <class Model>

@@ -6,6 +6,7 @@
 #include <boost/test/unit_test.hpp>
 
 #include <filesystem>
+#include <fstream>
 
 #include "cases/deposition/deposition.hpp"
 #include "cases/impact/impact.hpp"
@@ -124,3 +125,47 @@ void impact_on_a_small_bed() {
 
 BOOST_AUTO_TEST_CASE(impact_conserves_energy_viscoelastic) { impact_on_a_small_bed<Viscoelastic>(); }
 BOOST_AUTO_TEST_CASE(impact_conserves_energy_pournin) { impact_on_a_small_bed<Pournin>(); }
+
+// A data file as another code writes it (LAMMPS's write_data lists atoms in any order, with
+// image flags and comments): every grain read back by id with its own velocity and spin, and
+// the particles get radius d/2 and mass rho pi d^3 / 6 (atom_style sphere). Values checked
+// exactly: they are decimal literals read by the same parser and one product each.
+BOOST_AUTO_TEST_CASE(bed_file_in_any_order) {
+  const auto file = scratch("any_order.data");
+  {
+    std::ofstream f(file);
+    f << "LAMMPS data file via write_data\n\n3 atoms\n1 atom types\n\n"
+         "0 0.01 xlo xhi\n-0.002 0.003 ylo yhi\n0 0.02 zlo zhi\n\n"
+         "Atoms # sphere\n\n"
+         "7 1 0.002 2500 0.001 0.002 0.003 0 0 0\n"
+         "2 1 0.001 1000 0.004 0.0 0.005 1 0 0\n"
+         "5 1 0.003 3000 0.007 0.001 0.009\n\n"
+         "Velocities\n\n"
+         "5 0.5 0.6 0.7 50 60 70\n"
+         "7 0.1 0.2 0.3 10 20 30\n"
+         "2 -0.1 -0.2 -0.3 -10 -20 -30\n";
+  }
+  const Bed b = read_bed(file);
+  BOOST_REQUIRE_EQUAL(b.grains.size(), 3u);
+  const long ids[3] = {2, 5, 7};
+  const double d[3] = {0.001, 0.003, 0.002}, rho[3] = {1000, 3000, 2500};
+  const Vec3 v[3] = {Vec3(-0.1, -0.2, -0.3), Vec3(0.5, 0.6, 0.7), Vec3(0.1, 0.2, 0.3)};
+  for (int k = 0; k < 3; ++k) {
+    BOOST_TEST_INFO("atom " << ids[k]);
+    BOOST_CHECK_EQUAL(b.grains[k].id, ids[k]);
+    BOOST_CHECK_EQUAL(b.grains[k].diameter, d[k]);
+    BOOST_CHECK((b.grains[k].v - v[k]).norm() == 0.0);
+    BOOST_CHECK((b.grains[k].w - 100 * v[k]).norm() < 1e-12);
+  }
+  BOOST_CHECK_EQUAL(b.box.lo[1], -0.002);
+  BOOST_CHECK_EQUAL(b.box.hi[2], 0.02);
+  Particles p;
+  add_bed(p, b);
+  BOOST_REQUIRE_EQUAL(p.size(), 3u);
+  for (int k = 0; k < 3; ++k) {
+    BOOST_TEST_INFO("atom " << ids[k]);
+    BOOST_CHECK_EQUAL(p.R[k], 0.5 * d[k]);
+    BOOST_CHECK_CLOSE(p.m[k], rho[k] * pi / 6 * d[k] * d[k] * d[k], 1e-12);
+    BOOST_CHECK((p.w[k] - b.grains[k].w).norm() == 0.0);
+  }
+}
