@@ -108,7 +108,9 @@ void impact_on_a_small_bed() {
   const auto r = impact::run<Model>(c, NoHook{}, [](long, double, double = 0) {});
   BOOST_TEST_MESSAGE(Model::name << " impact: depth " << r.final_depth << " m, dissipated " << r.dissipated
                                  << " J (paths " << r.path_dissipated << " J) of " << r.impact_energy + r.potential_lost
-                                 << " J, balance error " << r.energy_balance_error);
+                                 << " J, stored at the end " << r.stored << " J, balance error " << r.energy_balance_error
+                                 << "; paths - dissipated: " << (r.path_dissipated - r.dissipated) / (r.impact_energy + r.potential_lost)
+                                 << " of the energy released");
   // Round-off: the ledger books each contact's exact share of every kick; summed over ~1e4
   // steps and ~2e3 contacts, 1e-16 relative per term stays below 1e-11 of the impact energy.
   BOOST_CHECK_LT(std::abs(r.energy_balance_error), 1e-11);
@@ -120,11 +122,41 @@ void impact_on_a_small_bed() {
   // released, so 1e-2 of it leaves a margin of 2.5.
   const double released = r.impact_energy + r.potential_lost;
   BOOST_CHECK_LT(std::abs(r.path_dissipated - r.dissipated), 1e-2 * released);
+  // The paper's model is second order and its error here far smaller: 4.8e-5 of the energy
+  // released (printed); we allow 2e-4, which still sees the energy held at the end (1.5e-3 of
+  // it) counted as dissipated. (The viscoelastic model is first order: 1.6e-3 observed.)
+  if constexpr (std::is_same_v<Model, Pournin>) BOOST_CHECK_LT(std::abs(r.path_dissipated - r.dissipated), 2e-4 * released);
   BOOST_CHECK_GT(r.dissipated, 0.5 * released);
 }
 
 BOOST_AUTO_TEST_CASE(impact_conserves_energy_viscoelastic) { impact_on_a_small_bed<Viscoelastic>(); }
 BOOST_AUTO_TEST_CASE(impact_conserves_energy_pournin) { impact_on_a_small_bed<Pournin>(); }
+
+// The accounts start at the impact. 40 steps after it, the projectile still falling towards the
+// bed (it starts a skin above, at 0.044 m/s), the bed's contacts hold the elastic energy they held
+// before and dissipate next to nothing: `dissipated` (the work done on the contacts since the
+// impact minus the change of what they hold) and `path_dissipated` (the paths' dissipation since
+// the impact) must both be next to nothing, not what the contacts held or dissipated before:
+// observed 2.6e-3 (viscoelastic) and 1.6e-3 (the paper's model) of what the contacts hold
+// (printed); we allow 1e-2 of it.
+template <class Model>
+void accounts_start_at_the_impact() {
+  impact::Config c;
+  c.bed = impact_bed().string();
+  c.diameter = 3e-3;
+  c.drop_height = 1e-4;
+  c.relax = 1e-3;
+  c.max_time = 40 * c.spec.t_c / 50;  // 40 steps
+  c.settle = 1.0;
+  const auto r = impact::run<Model>(c, NoHook{}, [](long, double, double = 0) {});
+  BOOST_TEST_MESSAGE(Model::name << " 40 steps after the impact: held " << r.stored << " J, dissipated " << r.dissipated
+                                 << " J, paths " << r.path_dissipated << " J");
+  BOOST_CHECK_GT(r.stored, 0.0);
+  BOOST_CHECK_LT(std::abs(r.dissipated), 1e-2 * r.stored);
+  BOOST_CHECK_LT(std::abs(r.path_dissipated), 1e-2 * r.stored);
+}
+BOOST_AUTO_TEST_CASE(accounts_start_at_the_impact_viscoelastic) { accounts_start_at_the_impact<Viscoelastic>(); }
+BOOST_AUTO_TEST_CASE(accounts_start_at_the_impact_pournin) { accounts_start_at_the_impact<Pournin>(); }
 
 // A data file as another code writes it (LAMMPS's write_data lists atoms in any order, with
 // image flags and comments): every grain read back by id with its own velocity and spin, and

@@ -150,6 +150,13 @@ Result run(const Config& cfg, Hook&& hook, Progress&& progress) {
   // From here on the simulator's ledger balances exactly: KE - KE0 = W_gravity - W_contacts.
   sim.reset_energy_ledger();
   const double t0 = sim.time, ke0 = sim.kinetic_energy(), pe0 = potential();
+  // What the bed's contacts hold at the impact: the work done on them from here on is what
+  // they dissipate plus the change of what they hold (not all of what they hold at the end).
+  double stored0 = 0;
+  if constexpr (keeps_books<typename Simulator<Model, Scene>::model_type>()) {
+    for (const auto& cc : sim.pair_contacts()) stored0 += cc.normal.ledger.stored + cc.tangential.state.ledger.stored;
+    for (const auto& cc : sim.wall_contacts()) stored0 += cc.normal.ledger.stored + cc.tangential.state.ledger.stored;
+  }
   Simulator<Model, Scene>& run = sim;
   const double z_start = z0 - Rp;  // lowest point at the start
   double slow_since = -1;
@@ -212,7 +219,7 @@ Result run(const Config& cfg, Hook&& hook, Progress&& progress) {
   for (const auto& cc : run.wall_contacts()) res.path_dissipated += path(cc);
   // The integrator's exact account: work done on the contacts = KE lost + gravity's work; what
   // the contacts took and do not hold any more is dissipated.
-  res.dissipated = work - stored;
+  res.dissipated = work - (stored - stored0);
   const double gravity_work = run.gravity_work();
   res.energy_balance_error = (run.kinetic_energy() - ke0 - gravity_work + work) / res.impact_energy;
   return res;
