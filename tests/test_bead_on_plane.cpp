@@ -105,3 +105,28 @@ BOOST_AUTO_TEST_CASE(fig6_alphas) {
   BOOST_CHECK(!r5.settled && !r9.settled);
   BOOST_CHECK_LT(r9.late_force_range, r5.late_force_range);
 }
+
+// A bead dropped onto the plane from ten radii above it. The plane is not a candidate at the
+// first build (it is farther than R + skin), and a scene whose pair list is fixed (NoPairs)
+// must still rebuild its wall list as the bead falls: the bead comes back up at e_n times its
+// impact speed. The step's restitution error is within 1.2 % at the largest allowed step
+// (allowed_step_error in test_collision.cpp) and this step is a third of it; gravity during
+// the contact changes the speed by g t_c / v = 7e-4. We allow 2 %.
+BOOST_AUTO_TEST_CASE(bead_dropped_from_above_the_plane_bounces) {
+  bead_on_plane::Config cfg;
+  const auto p = Walton::Params::calibrate(cfg.spec, false);
+  const double dt = 0.05 * Walton::critical_time_step(p, false);  // a third of the allowed step
+  Simulator<Walton, bead_on_plane::Scene> sim(p, dt);
+  const double R = 0.01, gap = 10 * R, v_in = std::sqrt(2 * g * gap);
+  sim.gravity = Vec3(0, 0, -g);
+  sim.walls.push_back(Wall{});
+  sim.particles.add(Vec3(0, 0, R + gap), R, m);
+  double up = 0, lowest = 1e300;
+  while (sim.time < 1.5 * std::sqrt(2 * gap / g)) {
+    sim.step();
+    up = std::max(up, sim.particles.v[0].z());
+    lowest = std::min(lowest, sim.particles.x[0].z());
+  }
+  BOOST_CHECK_GT(lowest, 0.5 * R);
+  BOOST_CHECK_CLOSE(up, cfg.spec.e_n * v_in, 2.0);
+}
