@@ -6,6 +6,7 @@
 #include <boost/test/unit_test.hpp>
 
 #include <filesystem>
+#include <fstream>
 
 #include "cases/deposition/deposition.hpp"
 #include "cases/impact/impact.hpp"
@@ -107,7 +108,9 @@ void impact_on_a_small_bed() {
   const auto r = impact::run<Model>(c, NoHook{}, [](long, double, double = 0) {});
   BOOST_TEST_MESSAGE(Model::name << " impact: depth " << r.final_depth << " m, dissipated " << r.dissipated
                                  << " J (paths " << r.path_dissipated << " J) of " << r.impact_energy + r.potential_lost
-                                 << " J, balance error " << r.energy_balance_error);
+                                 << " J, stored at the end " << r.stored << " J, balance error " << r.energy_balance_error
+                                 << "; paths - dissipated: " << (r.path_dissipated - r.dissipated) / (r.impact_energy + r.potential_lost)
+                                 << " of the energy released");
   // Round-off: the ledger books each contact's exact share of every kick; summed over ~1e4
   // steps and ~2e3 contacts, 1e-16 relative per term stays below 1e-11 of the impact energy.
   BOOST_CHECK_LT(std::abs(r.energy_balance_error), 1e-11);
@@ -119,8 +122,82 @@ void impact_on_a_small_bed() {
   // released, so 1e-2 of it leaves a margin of 2.5.
   const double released = r.impact_energy + r.potential_lost;
   BOOST_CHECK_LT(std::abs(r.path_dissipated - r.dissipated), 1e-2 * released);
+  // The paper's model is second order and its error here far smaller: 4.8e-5 of the energy
+  // released (printed); we allow 2e-4, which still sees the energy held at the end (1.5e-3 of
+  // it) counted as dissipated. (The viscoelastic model is first order: 1.6e-3 observed.)
+  if constexpr (std::is_same_v<Model, Pournin>) BOOST_CHECK_LT(std::abs(r.path_dissipated - r.dissipated), 2e-4 * released);
   BOOST_CHECK_GT(r.dissipated, 0.5 * released);
 }
 
 BOOST_AUTO_TEST_CASE(impact_conserves_energy_viscoelastic) { impact_on_a_small_bed<Viscoelastic>(); }
 BOOST_AUTO_TEST_CASE(impact_conserves_energy_pournin) { impact_on_a_small_bed<Pournin>(); }
+
+// The accounts start at the impact. 40 steps after it, the projectile still falling towards the
+// bed (it starts a skin above, at 0.044 m/s), the bed's contacts hold the elastic energy they held
+// before and dissipate next to nothing: `dissipated` (the work done on the contacts since the
+// impact minus the change of what they hold) and `path_dissipated` (the paths' dissipation since
+// the impact) must both be next to nothing, not what the contacts held or dissipated before:
+// observed 2.6e-3 (viscoelastic) and 1.6e-3 (the paper's model) of what the contacts hold
+// (printed); we allow 1e-2 of it.
+template <class Model>
+void accounts_start_at_the_impact() {
+  impact::Config c;
+  c.bed = impact_bed().string();
+  c.diameter = 3e-3;
+  c.drop_height = 1e-4;
+  c.relax = 1e-3;
+  c.max_time = 40 * c.spec.t_c / 50;  // 40 steps
+  c.settle = 1.0;
+  const auto r = impact::run<Model>(c, NoHook{}, [](long, double, double = 0) {});
+  BOOST_TEST_MESSAGE(Model::name << " 40 steps after the impact: held " << r.stored << " J, dissipated " << r.dissipated
+                                 << " J, paths " << r.path_dissipated << " J");
+  BOOST_CHECK_GT(r.stored, 0.0);
+  BOOST_CHECK_LT(std::abs(r.dissipated), 1e-2 * r.stored);
+  BOOST_CHECK_LT(std::abs(r.path_dissipated), 1e-2 * r.stored);
+}
+BOOST_AUTO_TEST_CASE(accounts_start_at_the_impact_viscoelastic) { accounts_start_at_the_impact<Viscoelastic>(); }
+BOOST_AUTO_TEST_CASE(accounts_start_at_the_impact_pournin) { accounts_start_at_the_impact<Pournin>(); }
+
+// A data file as another code writes it (LAMMPS's write_data lists atoms in any order, with
+// image flags and comments): every grain read back by id with its own velocity and spin, and
+// the particles get radius d/2 and mass rho pi d^3 / 6 (atom_style sphere). Values checked
+// exactly: they are decimal literals read by the same parser and one product each.
+BOOST_AUTO_TEST_CASE(bed_file_in_any_order) {
+  const auto file = scratch("any_order.data");
+  {
+    std::ofstream f(file);
+    f << "LAMMPS data file via write_data\n\n3 atoms\n1 atom types\n\n"
+         "0 0.01 xlo xhi\n-0.002 0.003 ylo yhi\n0 0.02 zlo zhi\n\n"
+         "Atoms # sphere\n\n"
+         "7 1 0.002 2500 0.001 0.002 0.003 0 0 0\n"
+         "2 1 0.001 1000 0.004 0.0 0.005 1 0 0\n"
+         "5 1 0.003 3000 0.007 0.001 0.009\n\n"
+         "Velocities\n\n"
+         "5 0.5 0.6 0.7 50 60 70\n"
+         "7 0.1 0.2 0.3 10 20 30\n"
+         "2 -0.1 -0.2 -0.3 -10 -20 -30\n";
+  }
+  const Bed b = read_bed(file);
+  BOOST_REQUIRE_EQUAL(b.grains.size(), 3u);
+  const long ids[3] = {2, 5, 7};
+  const double d[3] = {0.001, 0.003, 0.002}, rho[3] = {1000, 3000, 2500};
+  const Vec3 v[3] = {Vec3(-0.1, -0.2, -0.3), Vec3(0.5, 0.6, 0.7), Vec3(0.1, 0.2, 0.3)};
+  for (int k = 0; k < 3; ++k) {
+    BOOST_TEST_INFO("atom " << ids[k]);
+    BOOST_CHECK_EQUAL(b.grains[k].id, ids[k]);
+    BOOST_CHECK_EQUAL(b.grains[k].diameter, d[k]);
+    BOOST_CHECK((b.grains[k].v - v[k]).norm() == 0.0);
+    BOOST_CHECK((b.grains[k].w - 100 * v[k]).norm() < 1e-12);
+  }
+  BOOST_CHECK_EQUAL(b.box.lo[1], -0.002);
+  BOOST_CHECK_EQUAL(b.box.hi[2], 0.02);
+  Particles p;
+  add_bed(p, b);
+  BOOST_REQUIRE_EQUAL(p.size(), 3u);
+  for (int k = 0; k < 3; ++k) {
+    BOOST_TEST_INFO("atom " << ids[k]);
+    BOOST_CHECK_EQUAL(p.R[k], 0.5 * d[k]);
+    BOOST_CHECK_CLOSE(p.m[k], rho[k] * pi / 6 * d[k] * d[k] * d[k], 1e-12);
+    BOOST_CHECK((p.w[k] - b.grains[k].w).norm() == 0.0);
+  }
+}
