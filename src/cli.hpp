@@ -48,6 +48,16 @@ inline void add_vtk_options(po::options_description& d, VtkConfig& v) {
       ("vtk-ascii", po::bool_switch(&v.ascii), "ASCII VTK files (debugging)")
       ("vtk-no-compress", po::bool_switch(&v.no_compress), "no zlib compression");
 }
+// A string option with a fixed set of values: the one-line error otherwise.
+inline void require_choice(const std::string& option, const std::string& value,
+                           std::initializer_list<const char*> allowed) {
+  std::string list;
+  for (const char* a : allowed) {
+    if (value == a) return;
+    list += (list.empty() ? "" : " | ") + std::string(a);
+  }
+  throw ParameterError(option + " = " + value + " is out of range: allowed " + list);
+}
 // The output hook for a validated --vtk-every (files appear only once the run starts).
 inline VtkOutput vtk_output(const VtkConfig& v, const std::string& out) {
   require(v.every >= 0, "--vtk-every", double(v.every), "vtk_every >= 0 (steps; 0 = off)");

@@ -3,6 +3,10 @@
 #pragma once
 
 #include <cmath>
+#include <cstdio>
+
+#include <algorithm>
+#include <cstdint>
 
 #include "../models/common.hpp"
 
@@ -18,8 +22,17 @@ inline constexpr double resolved_fraction = 0.15;  // of 2/omega: omega dt <= 0.
 
 inline double allowed_time_step(double critical) { return resolved_fraction * critical; }
 
-inline void check_time_step(double dt, double critical) {
+// allow_large (the cases' --allow-large-dt, for stability studies): a step beyond the limit
+// runs, with a one-line warning on stderr giving the factor; dt must still be finite and > 0.
+inline void check_time_step(double dt, double critical, bool allow_large = false) {
   const double allowed = allowed_time_step(critical);
+  if (allow_large && std::isfinite(dt) && dt > allowed) {
+    std::fprintf(stderr,
+                 "warning: --dt = %s is %.3g times the allowed step %s s (%.3g times the linear stability limit); "
+                 "running anyway (--allow-large-dt): results may be meaningless\n",
+                 fmt(dt).c_str(), dt / allowed, fmt(allowed).c_str(), dt / critical);
+    return;
+  }
   require(std::isfinite(dt) && dt > 0 && dt <= allowed, "--dt", dt,
           "0 < dt <= " + fmt(allowed) + " s (omega dt <= 0.3 on the stiffest branch, so that a contact spans ~10 steps; the linear stability limit is " +
               fmt(critical) + " s)");
@@ -39,5 +52,96 @@ struct VelocityVerlet {
     s.compute_forces_then_kick(0.5 * s.dt);
   }
 };
+
+}  // namespace dem
+
+namespace dem {
+
+// Event-aware velocity Verlet: velocity Verlet, plus a treatment of the step in which a contact
+// starts or ends.
+//
+// Why. Velocity Verlet delivers to a contact the impulse sum_n dt F(t_n): the midpoint rule of
+// the cells [t_n - dt/2, t_n + dt/2]. Inside the contact that is second order. A contact that
+// starts at t* and ends at t_r inside steps covers only part of its first and last cell, but
+// each counts whole: an impulse error of up to dt/2 times the force there. A force that is
+// continuous in time (Walton's, the paper's: zero at touch and at release) makes that O(dt^2);
+// the viscoelastic dashpot jumps to c v at touch and from c xi' at release, so its restitution
+// is first order, with a coefficient set by where the events fall in the step.
+//
+// The rule. Each contact's sample F_n is weighted by the part of its cell spent in contact,
+// and the force is taken linear over that part (F' from the neighbouring sample):
+//   first sample n1 (t* in (t_{n1} - dt, t_{n1}], s = (t_{n1} - t*)/dt in [0, 1]):
+//       the cell is [t*, t_{n1} + dt/2]: weight w = 1/2 + s, plus the slope term
+//       dt^2 F' (1/4 - s^2)/2, added at the next sample as (F_{n1+1} - F_{n1}) (1/8 - s^2/2);
+//   samples in between: weight 1 (the midpoint rule, second order);
+//   last sample n2 (t_r in [t_{n2}, t_{n2} + dt), r = (t_r - t_{n2})/dt): the cell is
+//       [t_{n2} - dt/2, t_r]: weight 1/2 + r, plus dt^2 F' (r^2 - 1/4)/2, F' from
+//       F_{n2} - F_{n2-1}.
+// Both boundary rules are exact for a force linear in time, so each event costs O(dt^3) of
+// impulse instead of O(dt^2) (a constant force over the partial cell would leave an error
+// F' dt^2 (1/4 - s^2)/2 that jumps by F' dt^2/2 when the event crosses a sample: a sawtooth in
+// the phase, measured at 1.6e-3 on e_n at t_c/dt = 50 before the slope terms were added).
+// Positions stay second order (an impulse is displaced by at most one step). The tangential
+// spring of the first sample moves over s dt, the time in contact, not dt.
+
+// The event times, to second order from the free flight. Between two samples the grains drift
+// at the half-step velocities v_{n+1/2}, which the drift used and which are still in v when the
+// forces are evaluated: the separation d(t) = d_{n+1} - (t_{n+1} - t) dv is Verlet's own
+// trajectory over the step (no force acts on the free side of the event, and the contact's own
+// force only bends the path by O(dt^2 F/m), hence O(dt^2) in the event time). The event is
+// where |d| = R_i + R_j (a wall: where the height is R), solved backwards from t_{n+1}:
+//   sigma = t_{n+1} - t_event, the smaller root of |d - sigma dv|^2 = (R_i + R_j)^2 in [0, dt].
+// At touch this needs only the current positions and velocities. At release it is known one
+// sample late: at t_{n2+1} the overlap is gone and sample n2 has been applied with weight 1;
+// with r = 1 - sigma/dt, what it misses is (1/2 - sigma/dt) F_{n2} + (F_{n2} - F_{n2-1})
+// (r^2 - 1/4)/2 (a contact of a single sample: the first term only, the same formula). That
+// is exchanged as the contact's force at t_{n2+1}: the contact stays in its slot one more
+// sample ("released", its law already brought back to zero overlap) and closes at the next
+// evaluation.
+//
+// The energy ledger stays exact: it books -h f.v_c on the force each slot actually exchanged,
+// weighted or not, so the release correction is booked on its own contact like any force.
+// Per-slot data (EventState, 56 bytes: two forces, s, the phase) exist only with this
+// policy (Simulator's `events` trait; SlotState gains an EventState member); with plain
+// velocity Verlet they are not compiled in.
+struct EventVerlet {
+  static constexpr const char* name = "event-verlet";
+  static constexpr int order = 2;
+  static constexpr bool event_aware = true;
+  template <class Sim>
+  static void step(Sim& s) {
+    VelocityVerlet::step(s);
+  }
+};
+
+// Whether an integrator asks the slot loop for the event treatment.
+template <class I>
+constexpr bool event_aware() {
+  if constexpr (requires { I::event_aware; }) return I::event_aware; else return false;
+}
+
+// Per contact, with EventVerlet only: the last sample's force and its change since the one
+// before (unweighted, as the law gave them), the part s of the touch step spent in contact,
+// and where the contact is in its life.
+struct EventState {
+  Vec3 f = Vec3::Zero();   // F_n of the last sample
+  Vec3 df = Vec3::Zero();  // F_n - F_{n-1} (zero after the first sample)
+  float s = 0.0f;          // touch: (t_{n1} - t*)/dt (float: 6e-8 of one sample's impulse)
+  std::uint8_t phase = 0;
+  static constexpr std::uint8_t inside = 0, touched = 1, second = 2, released = 3;
+};
+
+// sigma = t_now - t_event of the free flight d(t_now - sigma) = d - sigma dv reaching |.| =
+// reach, the root in [0, h]: inside (c < 0) the only positive root, outside the smaller one.
+// Written without cancellation; an ill-posed flight (no relative motion) gives h inside (the
+// contact was there all along) and 0 outside.
+inline double event_lag(double dd, double dv2, double c, double h) {
+  const double q = std::sqrt(std::max(dd * dd - dv2 * c, 0.0));
+  double sigma;
+  if (c < 0) sigma = -c / (q - dd);      // q > |dd|: positive
+  else sigma = c / (dd + q);             // separating: dd > 0
+  if (!(sigma >= 0)) sigma = c < 0 ? h : 0.0;  // also NaN
+  return std::min(sigma, h);
+}
 
 }  // namespace dem

@@ -77,6 +77,7 @@ struct SceneTraits {
 
 struct NoTangential {};
 struct NoWork {};
+struct NoEvents {};
 
 // What a contact keeps from step to step in its slot of the contact table: the models' states,
 // the tangential spring, the last normal, and (energy-ledger scenes) the work booked so far.
@@ -86,13 +87,15 @@ struct TangentialSpring {
   typename Model::TangentialState state{};
   Vec3 overlap = Vec3::Zero();  // xi_t
 };
-template <class Model, bool Tangential, bool Work>
+template <class Model, bool Tangential, bool Work, bool Events = false>
 struct Slot {
   typename Model::NormalState normal{};
   [[no_unique_address]] std::conditional_t<Tangential, TangentialSpring<Model>, NoTangential> tangential{};
   Vec3 u = Vec3::UnitX();  // u_n at the last evaluation, Eq. (1)
   double m_eff = 0, m_t = 0;  // Eqs. (19)-(20), fixed when the contact opens
   [[no_unique_address]] std::conditional_t<Work, double, NoWork> work{};
+  // [event-aware] EventVerlet only: the last forces, the touch fraction, the phase of the contact.
+  [[no_unique_address]] std::conditional_t<Events, EventState, NoEvents> event{};
 };
 
 template <class Model>
@@ -143,8 +146,10 @@ class Simulator {
   static constexpr bool needs_rate = Model::needs_rate;
   static constexpr std::array<bool, 3> periodic = Scene::periodic;
   static constexpr bool any_periodic = periodic[0] || periodic[1] || periodic[2];
+  // [event-aware] the integrator asks for the touch/release treatment (integrator.hpp)
+  static constexpr bool events = event_aware<Integrator>();
   using Record = Contact<Model, tangential>;
-  using SlotState = Slot<Model, tangential, ledger>;
+  using SlotState = Slot<Model, tangential, ledger, events>;
 
   Particles particles;
   std::vector<Wall> walls;
@@ -497,7 +502,10 @@ class Simulator {
         if constexpr (rotation) arm += p.R[i] * p.w[i];
       }
       if constexpr (rotation) vc += u_mid.cross(arm);
-      const TransportedSpring s = transport_spring(c.tangential.overlap, c.u, u, vc, spring_dt_);
+      double sdt = spring_dt_;
+      if constexpr (events)  // [event-aware] the first sample's spring moves over the time in contact
+        if (c.event.phase == EventState::touched) sdt *= double(c.event.s);
+      const TransportedSpring s = transport_spring(c.tangential.overlap, c.u, u, vc, sdt);
       TangentialGeometry tg{s.overlap, s.increment, Vec3::Zero(), c.m_t};
       if constexpr (needs_rate) {  // Eq. (6), with the predicted velocities
         Vec3 vcr = p.vr[b], armr = Vec3::Zero();
@@ -521,17 +529,61 @@ class Simulator {
   // record to `closed`. Returns the work it had booked (energy ledger).
   template <bool Wall>
   double close(SlotState& c, std::uint32_t i, std::uint32_t j, std::vector<Record>& closed) const {
+    end_law<Wall>(c, i, j);
+    return retire(c, i, j, closed);
+  }
+  template <bool Wall>
+  void end_law(SlotState& c, std::uint32_t i, std::uint32_t j) const {
     const double rate = Wall ? -vr(i).dot(c.u) : -(vr(j) - vr(i)).dot(c.u);  // dxi_n/dt
-    const double m_eff = c.m_eff;
-    Model::normal_force(Wall ? wall_params : params, c.normal, NormalGeometry{0.0, rate, m_eff});
+    Model::normal_force(Wall ? wall_params : params, c.normal, NormalGeometry{0.0, rate, c.m_eff});
     if constexpr (keeps_books<Model>()) {
       c.normal.ledger.stored = 0.0;
       if constexpr (tangential) c.tangential.state.ledger.stored = 0.0;
     }
+  }
+  double retire(const SlotState& c, std::uint32_t i, std::uint32_t j, std::vector<Record>& closed) const {
     Record r = record_of(c, i, j);
-    r.m_eff = m_eff;
+    r.m_eff = c.m_eff;
     closed.push_back(r);
     return r.work;
+  }
+
+  // [event-aware] sigma = t_now - t_event of a touch (inside) or a release (outside) on the free
+  // flight of the last drift (integrator.hpp, EventVerlet), for the pair (i, j) or grain i and
+  // wall j. The drift's velocities are still in v.
+  template <bool Wall>
+  double event_lag_of(const Hot& p, std::size_t i, std::uint32_t j, const Vec3& shift) const {
+    if constexpr (Wall) {
+      const dem::Wall& w = walls[j];
+      const double d = (p.x[i] - w.point).dot(w.normal), dv = p.v[i].dot(w.normal);
+      return event_lag(d * dv, dv * dv, d * d - p.R[i] * p.R[i], dt);
+    } else {
+      Vec3 d = p.x[j] - p.x[i];
+      if constexpr (any_periodic) d += shift;
+      const Vec3 dv = p.v[j] - p.v[i];
+      const double reach = p.R[i] + p.R[j];
+      return event_lag(d.dot(dv), dv.squaredNorm(), d.squaredNorm() - reach * reach, dt);
+    }
+  }
+  // [event-aware] the force a sample exchanges (integrator.hpp, EventVerlet): the first
+  // sample's weighted, the second's with the touch's slope term, the others as the law gave.
+  static Vec3 weigh(SlotState& c, const Vec3& F) {
+    EventState& ev = c.event;
+    Vec3 out = F;
+    if (ev.phase == EventState::touched) {
+      out = (0.5 + double(ev.s)) * F;
+      ev.df.setZero();
+      ev.phase = EventState::second;
+    } else {
+      ev.df = F - ev.f;
+      if (ev.phase == EventState::second) {
+        const double s = ev.s;
+        out += (0.125 - 0.5 * s * s) * ev.df;
+        ev.phase = EventState::inside;
+      }
+    }
+    ev.f = F;
+    return out;
   }
 
   // The record of a slot: its state, plus what the last evaluation gave (force f on j).
@@ -648,6 +700,23 @@ class Simulator {
     const Params& prm = Wall ? wall_params : params;
     auto row = [&](long i, std::vector<Record>& mine, std::uint64_t& worst) {
       Vec3 own_f = Vec3::Zero(), own_arm = Vec3::Zero();
+      // The slot's force f (on j) to the two grains: the row's sum, the partner's column.
+      auto give = [&](std::uint32_t e, std::uint32_t j, const Vec3& f, const Vec3& u) {
+        Vec3 arm = Vec3::Zero();
+        if constexpr (rotation && tangential) arm = -u.cross(f);
+        if constexpr (!Wall) {
+          own_f -= f;  // the row's own grain, in row order
+          if constexpr (rotation && tangential) own_arm += arm;
+          if (direct[e]) {  // the partner's column sum, in slot order (scatter_plan)
+            col_force[j] += f;
+            if constexpr (rotation && tangential) col_arm[j] += arm;
+          } else if constexpr (rotation && tangential) {
+            out[e].arm = arm;
+          }
+        } else if constexpr (rotation && tangential) {
+          out[e].arm = arm;
+        }
+      };
       for (std::uint32_t e = row_start[i]; e < row_start[i + 1]; ++e) {
         const std::uint32_t j = other[e];
         SlotState& c = rec[e];
@@ -671,6 +740,11 @@ class Simulator {
           r_min = std::min(p.R[i], p.R[j]);
         }
         if (xi_n > 0.0) {
+          if constexpr (events)  // [event-aware] released last sample, touching again: a new contact
+            if (on[e] && c.event.phase == EventState::released) {
+              retire(c, static_cast<std::uint32_t>(i), j, mine);
+              on[e] = 0;
+            }
           if (!on[e]) {
             c = SlotState{};
             on[e] = 1;
@@ -682,27 +756,35 @@ class Simulator {
               c.m_eff = p.m[i];
               c.m_t = 1.0 / (p.inv_m[i] + r2_over_I(i));
             }
+            if constexpr (events)  // [event-aware] touched inside the last step (none at t = 0)
+              if (spring_dt_ > 0.0) {
+                c.event.s = static_cast<float>(event_lag_of<Wall>(p, i, j, shift[any_periodic ? image[e] : 0]) / dt);
+                c.event.phase = EventState::touched;
+              }
           }
           const bool jumped = c.u.dot(u) < std::sqrt(0.5);
-          const Vec3 f = evaluate<Wall>(p, prm, c, u, xi_n, i, j);
+          Vec3 f = evaluate<Wall>(p, prm, c, u, xi_n, i, j);
+          if constexpr (events) f = weigh(c, f);  // [event-aware]
           out[e].f = f;  // kept for observers and the energy ledger
-          Vec3 arm = Vec3::Zero();
-          if constexpr (rotation && tangential) arm = -u.cross(f);
-          if constexpr (!Wall) {
-            own_f -= f;  // the row's own grain, in row order
-            if constexpr (rotation && tangential) own_arm += arm;
-            if (direct[e]) {  // the partner's column sum, in slot order (scatter_plan)
-              col_force[j] += f;
-              if constexpr (rotation && tangential) col_arm[j] += arm;
-            } else if constexpr (rotation && tangential) {
-              out[e].arm = arm;
-            }
-          } else if constexpr (rotation && tangential) {
-            out[e].arm = arm;
-          }
+          give(e, j, f, u);
           if (xi_n > 0.5 * r_min || jumped) worst = std::min(worst, 2 * std::uint64_t(e) + jumped);
         } else if (on[e]) {
-          close<Wall>(c, static_cast<std::uint32_t>(i), j, mine);
+          if constexpr (events) {  // [event-aware] released inside the last step: correct its last sample
+            if (c.event.phase != EventState::released && spring_dt_ > 0.0) {
+              const double sigma = event_lag_of<Wall>(p, i, j, shift[any_periodic ? image[e] : 0]);
+              const double r = 1.0 - sigma / dt;
+              const Vec3 fc = (r - 0.5) * c.event.f + (0.5 * (r * r - 0.25)) * c.event.df;
+              end_law<Wall>(c, static_cast<std::uint32_t>(i), j);
+              c.event.phase = EventState::released;
+              out[e].f = fc;
+              give(e, j, fc, c.u);
+              continue;
+            }
+            if (c.event.phase == EventState::released) retire(c, static_cast<std::uint32_t>(i), j, mine);
+            else close<Wall>(c, static_cast<std::uint32_t>(i), j, mine);
+          } else {
+            close<Wall>(c, static_cast<std::uint32_t>(i), j, mine);
+          }
           on[e] = 0;
           out[e] = Exchange{};
         }

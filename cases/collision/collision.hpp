@@ -34,6 +34,7 @@ struct Config {
   double dt = 0.0;          // 0: t_c / 200
   bool wall = false;
   double touch_phase = 0.37;  // where first touch falls between two steps (fraction of dt)
+  bool allow_large_dt = false;  // run beyond the time-step limit, with a warning
 };
 
 struct Result {
@@ -63,7 +64,8 @@ inline double flight_time(const Vec3& r, const Vec3& v, double D, double s) {
   return (-b - std::sqrt(disc)) / a;
 }
 
-template <class Model, class Hook = NoHook>
+// Integrator: VelocityVerlet (default) or EventVerlet (src/integrator.hpp).
+template <class Model, class Integrator = VelocityVerlet, class Hook = NoHook>
 Result run(const Config& cfg, Hook&& hook = {}) {
   const ContactSpec& sp = cfg.spec;
   const typename Model::Params params = Model::Params::calibrate(sp);
@@ -74,9 +76,11 @@ Result run(const Config& cfg, Hook&& hook = {}) {
   require(cfg.radius > 0 && std::isfinite(cfg.radius), "--radius", cfg.radius, "radius > 0 (m)");
   require(cfg.density > 0 && std::isfinite(cfg.density), "--density", cfg.density,
           "density > 0 (kg/m^3)");
-  check_time_step(dt, Model::critical_time_step(params, true));
+  require(cfg.touch_phase >= 0 && cfg.touch_phase < 1, "--touch-phase", cfg.touch_phase,
+          "0 <= touch_phase < 1 (fraction of a step)");
+  check_time_step(dt, Model::critical_time_step(params, true), cfg.allow_large_dt);
 
-  Simulator<Model, Scene> sim(params, dt);
+  Simulator<Model, Scene, Integrator> sim(params, dt);
   const double R = cfg.radius, m = cfg.density * 4.0 / 3.0 * pi * R * R * R;
   const double th = cfg.angle_deg * pi / 180.0;
   // Velocity of grain 2 relative to grain 1 (or to the wall), approaching along -x.

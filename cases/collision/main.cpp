@@ -10,7 +10,7 @@ int main(int argc, char** argv) {
   using namespace dem;
   return cli::run([&] {
     collision::Config cfg;
-    std::string out = "out/collision";
+    std::string out = "out/collision", integrator = "verlet";
     cli::po::options_description d("collision-" + std::string(SelectedModel::name) + " options");
     d.add_options()("help,h", "this help")
         ("speed", cli::po::value(&cfg.speed)->default_value(cfg.speed), "relative speed (m/s), > 0")
@@ -20,15 +20,24 @@ int main(int argc, char** argv) {
         ("radius", cli::po::value(&cfg.radius)->default_value(cfg.radius), "grain radius (m)")
         ("density", cli::po::value(&cfg.density)->default_value(cfg.density), "grain density (kg/m^3)")
         ("dt", cli::po::value(&cfg.dt), "time step (s); default t_c/200")
+        ("touch-phase", cli::po::value(&cfg.touch_phase)->default_value(cfg.touch_phase),
+         "where first touch falls within a step, 0 <= phase < 1")
+        ("integrator", cli::po::value(&integrator)->default_value(integrator),
+         "verlet (velocity Verlet) or event (event-aware velocity Verlet, src/integrator.hpp)")
+        ("allow-large-dt", cli::po::bool_switch(&cfg.allow_large_dt),
+         "run a --dt beyond the limit (a warning gives the factor): stability studies only")
         ("out", cli::po::value(&out)->default_value(out), "output folder");
     cli::VtkConfig vtk_cfg;
     cli::add_vtk_options(d, vtk_cfg);
     cli::add_contact_options(d, cfg.spec, true);
     if (!cli::parse(argc, argv, d)) return 0;
+    cli::require_choice("--integrator", integrator, {"verlet", "event"});
 
     VtkOutput vtk = cli::vtk_output(vtk_cfg, out);
     cli::Stopwatch clock;
-    const collision::Result r = collision::run<SelectedModel>(cfg, vtk);  // validates first
+    const collision::Result r = integrator == "event"  // validates first
+                                    ? collision::run<SelectedModel, EventVerlet>(cfg, vtk)
+                                    : collision::run<SelectedModel, VelocityVerlet>(cfg, vtk);
     const double seconds = clock.seconds();
     nlohmann::json j{{"model", SelectedModel::name},
                      {"case", "collision"},
@@ -37,6 +46,8 @@ int main(int argc, char** argv) {
                      {"angle", cfg.angle_deg},
                      {"wall", cfg.wall},
                      {"dt", r.dt},
+                     {"touch_phase", cfg.touch_phase},
+                     {"integrator", integrator},
                      {"e_n", r.e_n},
                      {"e_t", r.e_t},
                      {"t_c", r.t_c},

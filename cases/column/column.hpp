@@ -43,6 +43,7 @@ struct Config {
   ContactSpec spec{0.9, 0.9, 1e-4, 0.5, 0.5};
   double dt = 0.0;        // 0: t_c / 200
   std::vector<int> record;  // contacts whose force-overlap path is kept
+  bool allow_large_dt = false;  // run beyond the time-step limit, with a warning
 };
 
 struct ContactSummary {
@@ -82,8 +83,8 @@ struct Scene : SceneTraits {
   }
 };
 
-template <class Model>
-using ColumnSimulator = Simulator<Model, Scene>;
+template <class Model, class Integrator = VelocityVerlet>
+using ColumnSimulator = Simulator<Model, Scene, Integrator>;
 
 inline void validate(const Config& c) {
   require(c.beads >= 1 && c.beads <= 100000, "--beads", c.beads, "1 <= beads <= 100000");
@@ -96,14 +97,15 @@ inline void validate(const Config& c) {
 }
 
 // Set up the stack; `hook(sim)` is called after every step (output, observers).
-template <class Model, class Hook = NoHook>
+// Integrator: VelocityVerlet (default) or EventVerlet (src/integrator.hpp).
+template <class Model, class Integrator = VelocityVerlet, class Hook = NoHook>
 Result run(const Config& cfg, Hook&& hook = {}) {
   validate(cfg);
   const typename Model::Params params = Model::Params::calibrate(cfg.spec, false);
   const double dt = cfg.dt == 0.0 ? cfg.spec.t_c / 200.0 : cfg.dt;
-  check_time_step(dt, Model::critical_time_step(params, false));
+  check_time_step(dt, Model::critical_time_step(params, false), cfg.allow_large_dt);
 
-  ColumnSimulator<Model> sim(params, dt);
+  ColumnSimulator<Model, Integrator> sim(params, dt);
   const double R = cfg.radius, l = cfg.gap;
   sim.walls.push_back(Wall{Vec3::Zero(), Vec3::UnitZ(), 4 * R});
   for (int k = 0; k < cfg.beads; ++k)

@@ -29,7 +29,7 @@ int main(int argc, char** argv) {
   using namespace dem;
   return cli::run([&] {
     column::Config cfg;
-    std::string out = "out/column", record;
+    std::string out = "out/column", record, integrator = "verlet";
     cli::po::options_description d("column-" + std::string(SelectedModel::name) + " options");
     d.add_options()("help,h", "this help")
         ("beads", cli::po::value(&cfg.beads)->default_value(cfg.beads), "number of beads n >= 1")
@@ -38,17 +38,24 @@ int main(int argc, char** argv) {
         ("v0", cli::po::value(&cfg.v0)->default_value(cfg.v0), "initial velocity v_i < 0 (m/s)")
         ("gap", cli::po::value(&cfg.gap)->default_value(cfg.gap), "initial gap l_i >= 0 (m)")
         ("dt", cli::po::value(&cfg.dt), "time step (s); default t_c/200")
+        ("integrator", cli::po::value(&integrator)->default_value(integrator),
+         "verlet (velocity Verlet) or event (event-aware velocity Verlet, src/integrator.hpp)")
+        ("allow-large-dt", cli::po::bool_switch(&cfg.allow_large_dt),
+         "run a --dt beyond the limit (a warning gives the factor): stability studies only")
         ("record", cli::po::value(&record), "contacts whose force-overlap path is written, e.g. 1,4,7,10")
         ("out", cli::po::value(&out)->default_value(out), "output folder");
     cli::VtkConfig vtk_cfg;
     cli::add_vtk_options(d, vtk_cfg);
     cli::add_contact_options(d, cfg.spec, false);
     if (!cli::parse(argc, argv, d)) return 0;
+    cli::require_choice("--integrator", integrator, {"verlet", "event"});
     if (!record.empty()) cfg.record = parse_list(record);
 
     VtkOutput vtk = cli::vtk_output(vtk_cfg, out);
     cli::Stopwatch clock;
-    const column::Result r = column::run<SelectedModel>(cfg, vtk);  // validates before any output
+    const column::Result r = integrator == "event"  // validates before any output
+                                 ? column::run<SelectedModel, EventVerlet>(cfg, vtk)
+                                 : column::run<SelectedModel, VelocityVerlet>(cfg, vtk);
     const double seconds = clock.seconds();
 
     nlohmann::json contacts = nlohmann::json::array();
@@ -69,6 +76,7 @@ int main(int argc, char** argv) {
                      {"parameters", cli::spec_json(cfg.spec, false)},
                      {"beads", cfg.beads}, {"mass", cfg.mass}, {"radius", cfg.radius},
                      {"v0", cfg.v0}, {"gap", cfg.gap}, {"gap_ratio", ratio}, {"dt", r.dt},
+                     {"integrator", integrator},
                      {"epsilon", r.epsilon}, {"ke_initial", r.ke_initial}, {"ke_final", r.ke_final},
                      {"energy_balance_error", r.energy_balance_error},
                      {"path_balance_error", r.path_balance_error},
