@@ -75,6 +75,11 @@ foreach(model ${DEM_MODELS})
   endforeach()
 endforeach()
 
+# The work-precision study's cost program (cases/accuracy): event-aware against plain velocity
+# Verlet, viscoelastic model, column and dense bed.
+add_executable(accuracy-cost cases/accuracy/cost.cpp)
+target_link_libraries(accuracy-cost PRIVATE dem_engine)
+
 enable_testing()
 add_subdirectory(tests)
 

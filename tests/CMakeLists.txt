@@ -18,6 +18,13 @@ dem_test(test_threads)
 add_test(NAME paraview_scripts COMMAND bash ${CMAKE_SOURCE_DIR}/tests/test_paraview.sh ${CMAKE_BINARY_DIR}/bin)
 dem_test(test_dense)
 dem_test(test_scenes)
+dem_test(test_events)
+# The short work-precision study (cases/accuracy): fitted orders and the event policy's targets.
+find_package(Python3 COMPONENTS Interpreter)
+if(Python3_FOUND)
+  add_test(NAME accuracy_short COMMAND ${Python3_EXECUTABLE} ${CMAKE_SOURCE_DIR}/cases/accuracy/study.py --short
+           --bin ${CMAKE_BINARY_DIR}/bin --out ${CMAKE_BINARY_DIR}/accuracy_short)
+endif()
 # ctest -j2 runs two suites at once on two cores: one OpenMP thread each (the thread tests set
 # their own counts), so that no suite's threads wait for a core the other suite holds.
 get_property(dem_tests DIRECTORY PROPERTY TESTS)

@@ -93,7 +93,8 @@ double bytes_per_grain(const Sim& sim) {
   return double(bytes) / p.size();
 }
 
-template <class Model, class Progress>
+// Integrator: VelocityVerlet, or EventVerlet (cases/accuracy/cost.cpp measures what it costs).
+template <class Model, class Integrator = VelocityVerlet, class Progress>
 Result run(const Config& cfg, Progress&& progress) {
   require(cfg.replicate >= 1 && cfg.replicate <= 64, "--replicate", cfg.replicate, "1 <= replicate <= 64");
   require(cfg.steps >= 1, "--steps", double(cfg.steps), "steps >= 1");
@@ -105,7 +106,7 @@ Result run(const Config& cfg, Progress&& progress) {
   const auto [params, wall_params] = parameters<Model>(cfg, bed.grains[0].mass());
   check_time_step(cfg.dt, Model::critical_time_step(params, true));
 
-  Simulator<Model, Scene> sim(params, cfg.dt);
+  Simulator<Model, Scene, Integrator> sim(params, cfg.dt);
   sim.wall_params = wall_params;
   sim.box = bed.box;
   sim.skin = cfg.skin;
