@@ -90,19 +90,16 @@ def run_ours(args):
     return s
 
 
-def collision_jobs(bin_dir, model, integ, case, n, tmp):
-    jobs = []
-    for j, (dt, ph) in enumerate(phase_set(n)):
-        opts = ["--speed", repr(SPEED), "--e-n", repr(E_N), "--e-t", repr(E_T), "--t-c", repr(T_C),
-                "--alpha", repr(ALPHA), "--radius", repr(RADIUS), "--density", repr(DENSITY),
-                "--dt", repr(dt), "--touch-phase", repr(ph), "--integrator", integ]
-        if case == "oblique":
-            opts += ["--wall", "--angle", repr(ANGLE), "--mu", MU.get(model, MU_DEFAULT)]
-        else:
-            opts += ["--mu", "0.5"]
-        jobs.append((os.path.join(bin_dir, f"collision-{model}"), opts,
-                     os.path.join(tmp, f"{model}_{integ}_{case}_{n:g}_{j}")))
-    return jobs
+def collision_job(bin_dir, model, integ, case, n, tmp):
+    """One process runs the 16 phases of N (--phases: the same set as phase_set)."""
+    opts = ["--speed", repr(SPEED), "--e-n", repr(E_N), "--e-t", repr(E_T), "--t-c", repr(T_C),
+            "--alpha", repr(ALPHA), "--radius", repr(RADIUS), "--density", repr(DENSITY),
+            "--dt", repr(T_C / n), "--phases", str(PHASES), "--integrator", integ]
+    if case == "oblique":
+        opts += ["--wall", "--angle", repr(ANGLE), "--mu", MU.get(model, MU_DEFAULT)]
+    else:
+        opts += ["--mu", "0.5"]
+    return (os.path.join(bin_dir, f"collision-{model}"), opts, os.path.join(tmp, f"{model}_{integ}_{case}_{n:g}"))
 
 
 def column_job(bin_dir, model, integ, n, tmp):
@@ -309,9 +306,8 @@ def main():
         for integ in INTEGRATORS:
             for case in ("normal", "oblique"):
                 for n in ns:
-                    for j, job in enumerate(collision_jobs(a.bin, m, integ, case, n, tmp)):
-                        jobs.append(job)
-                        keys.append(("ours", m, integ, case, n, j))
+                    jobs.append(collision_job(a.bin, m, integ, case, n, tmp))
+                    keys.append(("ours", m, integ, case, n, None))
             for n in sorted(set(column_ns + column_refs)):
                 jobs.append(column_job(a.bin, m, integ, n, tmp))
                 keys.append(("ours", m, integ, "column", n, 0))
@@ -319,13 +315,18 @@ def main():
         results = list(pool.map(run_ours, jobs))
     ours_seconds = time.time() - started
     rows = []
-    for (code, m, integ, case, n, j), r in zip(keys, results):
-        row = {"code": code, "model": m, "integrator": integ, "case": case, "N": n, "phase": j,
-               "dt": T_C / (n + j / PHASES) if case != "column" else T_C / n, "ok": r["ok"],
-               "beyond_limit": r["beyond_limit"], "steps": r.get("steps"), "wall_seconds": r.get("wall_seconds"),
-               "e_n": r.get("e_n"), "e_t": r.get("e_t"), "t_c": r.get("t_c"), "epsilon": r.get("epsilon"),
-               "energy_balance_error": r.get("energy_balance_error"), "message": " ".join(r.get("message", []))}
-        rows.append(row)
+    for (code, m, integ, case, n, _), r in zip(keys, results):
+        base = {"code": code, "model": m, "integrator": integ, "case": case, "N": n, "ok": r["ok"],
+                "beyond_limit": r["beyond_limit"], "message": " ".join(r.get("message", []))}
+        if case == "column":
+            rows.append(dict(base, phase=0, dt=T_C / n, steps=r.get("steps"), wall_seconds=r.get("wall_seconds"),
+                             epsilon=r.get("epsilon"), energy_balance_error=r.get("energy_balance_error")))
+        elif not r["ok"]:
+            rows += [dict(base, phase=j, dt=dt) for j, (dt, _) in enumerate(phase_set(n))]
+        else:
+            for j, q in enumerate(r["phases"]):
+                rows.append(dict(base, phase=j, dt=q["dt"], touch_phase=q["touch_phase"], steps=q["steps"],
+                                 wall_seconds=q["wall_seconds"], e_n=q["e_n"], e_t=q["e_t"], t_c=q["t_c"]))
 
     # Peers.
     peer_seconds = {}

@@ -11,6 +11,7 @@ int main(int argc, char** argv) {
   return cli::run([&] {
     collision::Config cfg;
     std::string out = "out/collision", integrator = "verlet";
+    int phases = 0;
     cli::po::options_description d("collision-" + std::string(SelectedModel::name) + " options");
     d.add_options()("help,h", "this help")
         ("speed", cli::po::value(&cfg.speed)->default_value(cfg.speed), "relative speed (m/s), > 0")
@@ -24,6 +25,9 @@ int main(int argc, char** argv) {
          "where first touch falls within a step, 0 <= phase < 1")
         ("integrator", cli::po::value(&integrator)->default_value(integrator),
          "verlet (velocity Verlet) or event (event-aware velocity Verlet, src/integrator.hpp)")
+        ("phases", cli::po::value(&phases)->default_value(0),
+         "also run K event phases (0: none): dt_j = t_c/(t_c/dt + j/K), first touch at the fraction "
+         "frac(0.5 + 0.618 j) of a step, j = 0..K-1; summary key `phases` (cases/accuracy)")
         ("allow-large-dt", cli::po::bool_switch(&cfg.allow_large_dt),
          "run a --dt beyond the limit (a warning gives the factor): stability studies only")
         ("out", cli::po::value(&out)->default_value(out), "output folder");
@@ -32,13 +36,28 @@ int main(int argc, char** argv) {
     cli::add_contact_options(d, cfg.spec, true);
     if (!cli::parse(argc, argv, d)) return 0;
     cli::require_choice("--integrator", integrator, {"verlet", "event"});
+    require(phases >= 0 && phases <= 1024, "--phases", phases, "0 <= phases <= 1024");
+    auto run_one = [&](const collision::Config& c, auto& hook) {
+      return integrator == "event" ? collision::run<SelectedModel, EventVerlet>(c, hook)
+                                   : collision::run<SelectedModel, VelocityVerlet>(c, hook);
+    };
 
     VtkOutput vtk = cli::vtk_output(vtk_cfg, out);
     cli::Stopwatch clock;
-    const collision::Result r = integrator == "event"  // validates first
-                                    ? collision::run<SelectedModel, EventVerlet>(cfg, vtk)
-                                    : collision::run<SelectedModel, VelocityVerlet>(cfg, vtk);
+    const collision::Result r = run_one(cfg, vtk);  // validates first
     const double seconds = clock.seconds();
+    // The phase set, in this process (a process launch costs more than a collision).
+    nlohmann::json phase_runs = nlohmann::json::array();
+    for (int k = 0; k < phases; ++k) {
+      collision::Config c = cfg;
+      c.dt = cfg.spec.t_c / (cfg.spec.t_c / r.dt + double(k) / phases);
+      c.touch_phase = std::fmod(0.5 + 0.6180339887498949 * k, 1.0);
+      NoHook none;
+      cli::Stopwatch each;
+      const collision::Result q = run_one(c, none);
+      phase_runs.push_back({{"dt", q.dt}, {"touch_phase", c.touch_phase}, {"e_n", q.e_n}, {"e_t", q.e_t},
+                            {"t_c", q.t_c}, {"steps", q.steps}, {"wall_seconds", each.seconds()}});
+    }
     nlohmann::json j{{"model", SelectedModel::name},
                      {"case", "collision"},
                      {"parameters", cli::spec_json(cfg.spec, true)},
@@ -62,6 +81,7 @@ int main(int argc, char** argv) {
                      {"tangential_dissipated", r.tangential.dissipated()},
                      {"slid", r.slid}};
     cli::add_run_cost(j, r.steps, seconds, vtk);
+    if (phases > 0) j["phases"] = phase_runs;
     const auto dir = cli::output_dir(out);
     cli::write_json(dir / "summary.json", j);
     std::cout << "e_n = " << r.e_n << "  e_t = " << r.e_t << "  t_c = " << r.t_c << " s  ("
