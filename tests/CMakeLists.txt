@@ -20,9 +20,13 @@ dem_test(test_dense)
 dem_test(test_scenes)
 dem_test(test_events)
 # The short work-precision study (cases/accuracy): fitted orders and the event policy's targets.
-find_package(Python3 COMPONENTS Interpreter)
-if(Python3_FOUND)
-  add_test(NAME accuracy_short COMMAND ${Python3_EXECUTABLE} ${CMAKE_SOURCE_DIR}/cases/accuracy/study.py --short
+# Debian's python (the one with python3-matplotlib), else any python3.
+find_program(DEM_PYTHON NAMES python3 PATHS /usr/bin NO_DEFAULT_PATH)
+if(NOT DEM_PYTHON)
+  find_program(DEM_PYTHON NAMES python3)
+endif()
+if(DEM_PYTHON)
+  add_test(NAME accuracy_short COMMAND ${DEM_PYTHON} ${CMAKE_SOURCE_DIR}/cases/accuracy/study.py --short
            --bin ${CMAKE_BINARY_DIR}/bin --out ${CMAKE_BINARY_DIR}/accuracy_short)
 endif()
 # ctest -j2 runs two suites at once on two cores: one OpenMP thread each (the thread tests set

@@ -1,7 +1,7 @@
 // accuracy-cost: what the event-aware integrator costs per step against plain velocity Verlet,
 // measured in one process, the two interleaved, best of --repeats (runs on this shared machine
 // vary by up to 25 %):
-//   column  the bead column at l_i = 0 (10 beads, the paper's, and a 1000-bead chain), the
+//   column  the bead column at l_i = 0 (10 beads, the paper's; longer chains take far longer to come apart), the
 //           viscoelastic model with its ledgers (the case as it runs)
 //   dense   the benchmark bed (cases/benchmark: 20,000 grains, about 3 contacts per grain,
 //           neighbour lists, walls, rotation), the lean viscoelastic model, one thread
@@ -45,14 +45,14 @@ int main(int argc, char** argv) {
     omp_set_num_threads(1);
 
     nlohmann::json j{{"repeats", repeats}};
-    for (int beads : {10, 1000}) {
+    for (int beads : {10}) {
       column::Config c;
       c.beads = beads;
       c.gap = 0.0;
       double best[2] = {1e300, 1e300};
       long steps[2] = {0, 0};
       // Enough repeats of the short runs to time microseconds: about 0.2 s per measurement.
-      const int inner = beads == 10 ? 30 : 1;
+      const int inner = 30;
       for (int r = 0; r < repeats; ++r)
         for (int k = 0; k < 2; ++k) {
           const auto t0 = std::chrono::steady_clock::now();
@@ -67,7 +67,7 @@ int main(int argc, char** argv) {
                                               {"verlet_steps", steps[0]}, {"event_steps", steps[1]},
                                               {"ratio", best[1] / best[0]}};
       std::cout << "column, " << beads << " beads, l_i = 0: " << best[0] * 1e6 << " us/step (verlet), " << best[1] * 1e6
-                << " us/step (event): ratio " << best[1] / best[0] << "\n";
+                << " us/step (event): ratio " << best[1] / best[0] << std::endl;
     }
     if (!no_dense) {
       double best[2] = {1e300, 1e300};
@@ -82,7 +82,7 @@ int main(int argc, char** argv) {
       j["dense"] = {{"grains", grains}, {"steps", bench.steps}, {"verlet_seconds_per_step", best[0]},
                     {"event_seconds_per_step", best[1]}, {"ratio", best[1] / best[0]}};
       std::cout << "dense bed, " << grains << " grains: " << best[0] * 1e3 << " ms/step (verlet), " << best[1] * 1e3
-                << " ms/step (event): ratio " << best[1] / best[0] << "\n";
+                << " ms/step (event): ratio " << best[1] / best[0] << std::endl;
     }
     const auto dir = cli::output_dir(out);
     cli::write_json(dir / "cost.json", j);

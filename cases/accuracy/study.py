@@ -388,7 +388,7 @@ def main():
             if not es:
                 continue
             for q in qs:
-                lo, hi = (fit_lo, fit_hi) if case != "column" else (min(column_ns[2:]) if not a.short else 25, fit_hi)
+                lo, hi = (fit_lo, fit_hi) if case != "column" else (25, fit_hi)
                 p = fit_order([e["N"] for e in es], [e[q] for e in es], lo, hi)
                 at = {int(n): next((e[q] for e in es if e["N"] == n), None) for n in (50, 200)}
                 orders.append({"code": code, "model": m, "integrator": integ, "case": case, "quantity": q[4:],
@@ -418,6 +418,10 @@ def main():
 
     if a.short:
         sys.exit(0 if check_short(orders) else 1)
+    if peers:
+        for p in peers:
+            o = next(o for o in orders if o["code"] == p and o["case"] == "normal" and o["quantity"] == "e_n")
+            print(f"{p}: normal e_n worst error {o['err_at_50']:.3g} at t_c/dt = 50, {o['err_at_200']:.3g} at 200")
 
 
 def check_short(orders):
@@ -509,16 +513,18 @@ def report(out, doc, env, orders, models):
         b = c["by_integrator"]
         L.append(f"| {m} | {c['reference']:.10f} | {b.get('verlet', float('nan')):.10f} | {b.get('event', float('nan')):.10f} | "
                  f"{', '.join(f'{n:g}' for n in c['from_N'])} |")
-    L += ["", "## Stability: the largest step that ran (worst over phases finite, no refusal)", "",
-          "| model | integrator | smallest t_c/dt that ran | smallest that failed | beyond the refusal limit from |", "|---|---|---|---|---|"]
+    L += ["", "## Large steps (run with --allow-large-dt): worst e_n error of the head-on collision", "",
+          "Without --allow-large-dt the cases refuse omega dt > 0.3; 'failed' is a run that stopped with an error "
+          "(grains through each other, non-finite). Columns: t_c/dt.", ""]
+    small = sorted({e["N"] for e in env if e["code"] == "ours" and e["N"] <= 25})
+    L += ["| model | integrator | refused without the option up to | " + " | ".join(f"{n:g}" for n in small) + " |",
+          "|---|---|---|" + "---|" * len(small)]
     for m in models:
         for integ in INTEGRATORS:
-            es = [e for e in env if e["code"] == "ours" and e["model"] == m and e["integrator"] == integ and e["case"] == "normal"]
-            good = [e["N"] for e in es if e["ok"]]
-            bad = [e["N"] for e in es if not e["ok"]]
-            beyond = [e["N"] for e in es if e["beyond_limit"]]
-            L.append(f"| {m} | {integ} | {min(good) if good else '-':} | {max(bad) if bad else '-'} | "
-                     f"{max(beyond) if beyond else '-'} |")
+            es = {e["N"]: e for e in env if e["code"] == "ours" and e["model"] == m and e["integrator"] == integ and e["case"] == "normal"}
+            beyond = [n for n, e in es.items() if e["beyond_limit"]]
+            cells = [("failed" if not es[n]["ok"] else f"{es[n]['err_e_n']:.2g}") if n in es else "-" for n in small]
+            L.append(f"| {m} | {integ} | {max(beyond) if beyond else '-'} | " + " | ".join(cells) + " |")
     L += ["", "## Figures", ""]
     for case, qs in (("normal", ["e_n", "t_c"]), ("oblique", ["e_n", "e_t", "t_c"]), ("column", ["epsilon"])):
         for q in qs:

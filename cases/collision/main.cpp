@@ -10,7 +10,7 @@ int main(int argc, char** argv) {
   using namespace dem;
   return cli::run([&] {
     collision::Config cfg;
-    std::string out = "out/collision", integrator = "verlet";
+    std::string out = "out/collision", integrator = "event";
     int phases = 0;
     cli::po::options_description d("collision-" + std::string(SelectedModel::name) + " options");
     d.add_options()("help,h", "this help")
@@ -24,7 +24,7 @@ int main(int argc, char** argv) {
         ("touch-phase", cli::po::value(&cfg.touch_phase)->default_value(cfg.touch_phase),
          "where first touch falls within a step, 0 <= phase < 1")
         ("integrator", cli::po::value(&integrator)->default_value(integrator),
-         "verlet (velocity Verlet) or event (event-aware velocity Verlet, src/integrator.hpp)")
+         "event (default: event-aware velocity Verlet, src/integrator.hpp) or verlet (plain velocity Verlet)")
         ("phases", cli::po::value(&phases)->default_value(0),
          "also run K event phases (0: none): dt_j = t_c/(t_c/dt + j/K), first touch at the fraction "
          "frac(0.5 + 0.618 j) of a step, j = 0..K-1; summary key `phases` (cases/accuracy)")

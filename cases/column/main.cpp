@@ -29,7 +29,7 @@ int main(int argc, char** argv) {
   using namespace dem;
   return cli::run([&] {
     column::Config cfg;
-    std::string out = "out/column", record, integrator = "verlet";
+    std::string out = "out/column", record, integrator = "event";
     cli::po::options_description d("column-" + std::string(SelectedModel::name) + " options");
     d.add_options()("help,h", "this help")
         ("beads", cli::po::value(&cfg.beads)->default_value(cfg.beads), "number of beads n >= 1")
@@ -39,7 +39,7 @@ int main(int argc, char** argv) {
         ("gap", cli::po::value(&cfg.gap)->default_value(cfg.gap), "initial gap l_i >= 0 (m)")
         ("dt", cli::po::value(&cfg.dt), "time step (s); default t_c/200")
         ("integrator", cli::po::value(&integrator)->default_value(integrator),
-         "verlet (velocity Verlet) or event (event-aware velocity Verlet, src/integrator.hpp)")
+         "event (default: event-aware velocity Verlet, src/integrator.hpp) or verlet (plain velocity Verlet)")
         ("allow-large-dt", cli::po::bool_switch(&cfg.allow_large_dt),
          "run a --dt beyond the limit (a warning gives the factor): stability studies only")
         ("record", cli::po::value(&record), "contacts whose force-overlap path is written, e.g. 1,4,7,10")
