@@ -49,6 +49,17 @@ expect_refusal --speed    collision-viscoelastic --speed 0
 expect_refusal --duration bead_on_plane-walton --duration -1
 expect_refusal --vtk-every column-pournin --vtk-every -3
 expect_refusal bogus      collision-pournin --bogus 1
+expect_refusal --integrator collision-viscoelastic --integrator rk4
+expect_refusal --integrator column-walton --integrator ""
+expect_refusal --touch-phase collision-walton --touch-phase 1
+expect_refusal --phases   collision-pournin --phases -1
+# --allow-large-dt: a step beyond the limit runs, with one warning line giving the factor.
+rm -rf "$dir/large"
+"$bin/collision-viscoelastic" --dt 2e-5 --allow-large-dt --out "$dir/large" > /dev/null 2> "$dir/stderr"
+rc=$?
+if [ $rc -ne 0 ] || ! grep -q "^warning: --dt = .* times the allowed step" "$dir/stderr" || [ "$(wc -l < "$dir/stderr")" -ne 1 ] || [ ! -s "$dir/large/summary.json" ]; then
+  echo "FAIL: collision-viscoelastic --dt 2e-5 --allow-large-dt: exit $rc, $(cat "$dir/stderr")"; fail=1
+fi
 
 # Grains that would go through each other (the contact far too soft for the impact) stop the
 # run with a one-line error instead of printing nonsense.
