@@ -54,6 +54,10 @@ def run_lammps(bindir, deck_text, workdir, ranks=1, expect_ok=True):
 
 def run_native(bindir, case, model, args, outdir):
     exe = os.path.join(bindir, "%s-%s" % (case, model))
+    # lmp-dem integrates with LAMMPS's own velocity Verlet: compare with ours, not with the
+    # cases' default event-aware policy (README, "Accuracy against run time: the study").
+    if case in ("collision", "column") and "--integrator" not in args:
+        args = list(args) + ["--integrator", "verlet"]
     p = subprocess.run([exe] + args + ["--out", outdir], capture_output=True, text=True)
     if p.returncode != 0:
         fail("%s failed: %s %s" % (exe, p.stdout, p.stderr))
