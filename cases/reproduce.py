@@ -68,7 +68,7 @@ def main():
     ap.add_argument("--points", type=int, default=31, help="Fig. 4: gap ratios from 1e-3 to 1e2")
     ap.add_argument("--jobs", type=int, default=os.cpu_count() or 2)
     ap.add_argument("--no-dense", action="store_true",
-                    help="skip the dense scenes (cases/dense.py: deposition per model, impact sweep; ~15 min on 2 cores)")
+                    help="skip the dense scenes (cases/dense.py: deposition per model, impact sweep, rest test; 34 min on 2 loaded cores)")
     a = ap.parse_args()
     t0 = time.time()
     out, runs = a.out, os.path.join(a.out, "runs")
