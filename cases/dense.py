@@ -66,6 +66,27 @@ def write_csv(path, header, rows):
         w.writerows(rows)
 
 
+def plot_ke(runs, prefix, results, threshold, label, title, png):
+    """Kinetic energy / (N m g d) against time, one curve per model that ran."""
+    fig, ax = plt.subplots(figsize=(7, 4.5))
+    for m in MODELS:
+        s, _ = results[m]
+        if s is None:
+            continue
+        ke = read_csv(os.path.join(runs, f"{prefix}_{m}", "kinetic_energy.csv"))
+        scale = s["kinetic_energy"] / s["kinetic_energy_over_N_m_g_d"]
+        ax.semilogy([float(r["time"]) for r in ke], [float(r["kinetic_energy"]) / scale for r in ke],
+                    color=COLOR[m], label=LABEL[m])
+    ax.axhline(threshold, color="k", ls=":", lw=1, label=label)
+    ax.set_xlabel("time (s)")
+    ax.set_ylabel("kinetic energy / (N m g d)")
+    ax.set_title(title)
+    ax.legend(fontsize=8)
+    fig.tight_layout()
+    fig.savefig(png, dpi=120)
+    plt.close(fig)
+
+
 def main(argv=None):
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("--bin", default="build/bin")
@@ -115,26 +136,15 @@ def main(argv=None):
         sys.exit(f"error: the impact bed did not deposit: {err}")
 
     rows = []
-    fig, ax = plt.subplots(figsize=(7, 4.5))
     for m in MODELS:
         s, err = dep[m]
         if s is None:
             rows.append([m, "error", err])
             continue
-        ke = read_csv(os.path.join(runs, f"deposition_{m}", "kinetic_energy.csv"))
-        scale = s["kinetic_energy"] / s["kinetic_energy_over_N_m_g_d"]
-        ax.semilogy([float(r["time"]) for r in ke], [float(r["kinetic_energy"]) / scale for r in ke],
-                    color=COLOR[m], label=LABEL[m])
         rows.append([m, s["settled"], s["settling_time"], s["end_time"], s["kinetic_energy_over_N_m_g_d"],
                      s["packing_fraction"], s["coordination_bulk"], s["max_overlap_over_radius"], s["wall_seconds"]])
-    ax.axhline(1e-5, color="k", ls=":", lw=1, label="settled below")
-    ax.set_xlabel("time (s)")
-    ax.set_ylabel("kinetic energy / (N m g d)")
-    ax.set_title(f"deposition of {a.grains} grains, e_n = 0.9, mu = 0.5, alpha = 0.5")
-    ax.legend(fontsize=8)
-    fig.tight_layout()
-    fig.savefig(os.path.join(out, "deposition_ke.png"), dpi=120)
-    plt.close(fig)
+    plot_ke(runs, "deposition", dep, 1e-5, "settled below",
+            f"deposition of {a.grains} grains, e_n = 0.9, mu = 0.5, alpha = 0.5", os.path.join(out, "deposition_ke.png"))
     write_csv(os.path.join(out, "deposition.csv"),
               ["model", "settled", "settling_time", "end_time", "ke_over_Nmgd", "packing_fraction",
                "coordination_bulk", "max_overlap_over_radius", "wall_seconds"], rows)
@@ -244,26 +254,15 @@ def main(argv=None):
         for m, j in jobs.items():
             rest[m] = j.result()
     rows = []
-    fig, ax = plt.subplots(figsize=(7, 4.5))
     for m in MODELS:
         s, err = rest[m]
         if s is None:
             rows.append([m, "error", err])
             continue
-        ke = read_csv(os.path.join(runs, f"rest_{m}", "kinetic_energy.csv"))
-        scale = s["kinetic_energy"] / s["kinetic_energy_over_N_m_g_d"]
-        ax.semilogy([float(r["time"]) for r in ke], [float(r["kinetic_energy"]) / scale for r in ke],
-                    color=COLOR[m], label=LABEL[m])
         rows.append([m, s["settled"], s["settling_time"], s["end_time"], s["kinetic_energy_over_N_m_g_d"],
                      s["wall_seconds"]])
-    ax.axhline(a.rest_ke, color="k", ls=":", lw=1, label="at rest below")
-    ax.set_xlabel("time (s)")
-    ax.set_ylabel("kinetic energy / (N m g d)")
-    ax.set_title(f"{a.rest_grains} grains: do they come to rest?")
-    ax.legend(fontsize=8)
-    fig.tight_layout()
-    fig.savefig(os.path.join(out, "rest_ke.png"), dpi=120)
-    plt.close(fig)
+    plot_ke(runs, "rest", rest, a.rest_ke, "at rest below", f"{a.rest_grains} grains: do they come to rest?",
+            os.path.join(out, "rest_ke.png"))
     write_csv(os.path.join(out, "rest.csv"), ["model", "at_rest", "time", "end_time", "ke_over_Nmgd", "wall_seconds"], rows)
     report += ["## Dense scenes: does the bed come to rest?", "",
                f"Every model meets the settling criterion above; a stricter one tells more: `deposition-<model> "

@@ -27,6 +27,11 @@ import matplotlib
 matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 
+sys.dont_write_bytecode = True  # no __pycache__ in the source tree
+sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
+import dense  # noqa: E402  (the dense scenes; their CSV helpers serve here too)
+from dense import read_csv, write_csv  # noqa: E402
+
 MODELS = ["viscoelastic", "walton", "pournin", "pournin_gross"]
 READINGS = ["pournin", "pournin_gross"]  # the paper's model, as printed and gross
 LABEL = {"viscoelastic": "viscoelastic (Eqs. 10-11)", "walton": "Walton-Braun (Eqs. 12-15)",
@@ -47,18 +52,6 @@ def run(binary, args, out):
         return None, p.stderr.strip()
     with open(os.path.join(out, "summary.json")) as f:
         return json.load(f), p.stderr.strip()
-
-
-def read_csv(path):
-    with open(path) as f:
-        return list(csv.DictReader(f))
-
-
-def write_csv(path, header, rows):
-    with open(path, "w", newline="") as f:
-        w = csv.writer(f)
-        w.writerow(header)
-        w.writerows(rows)
 
 
 def main():
@@ -474,9 +467,6 @@ def main():
                "enforce for both readings (a single contact is the same law in both).", "",
                f"Wall time of the figures above: {time.time() - t0:.1f} s ({len(res)} runs).", ""]
     if not a.no_dense:  # the dense scenes: their own script, their section here (figures under OUT/dense)
-        sys.dont_write_bytecode = True  # no __pycache__ in the source tree
-        sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
-        import dense  # noqa: E402
         t1 = time.time()
         section = dense.main(["--bin", a.bin, "--out", os.path.join(out, "dense"), "--jobs", str(a.jobs)])
         report += [line.replace("](", "](dense/") if line.startswith("![") else line for line in section]

@@ -58,6 +58,19 @@ inline void for_each_index(long n, long threshold, Body&& body) {
   }
 }
 
+// The largest body(k) for k in [0, n) (>= 0), threaded like for_each_index.
+template <class Body>
+inline double max_over_index(long n, long threshold, Body&& body) {
+  double worst = 0;
+  if (n > threshold) {
+#pragma omp parallel for schedule(static) reduction(max : worst)
+    for (long k = 0; k < n; ++k) worst = std::max(worst, body(k));
+  } else {
+    for (long k = 0; k < n; ++k) worst = std::max(worst, body(k));
+  }
+  return worst;
+}
+
 // The hook of a case that observes nothing.
 struct NoHook {
   template <class Sim>
@@ -386,18 +399,10 @@ class Simulator {
   void drift(double h) {
     Particles& p = particles;
     const long n = static_cast<long>(p.size());
-    double worst = 0;
-    auto body = [&](long k) {
+    moved2_ = max_over_index(n, parallel_grains, [&](long k) {
       p.x[k] += h * p.v[k];
       return (p.x[k] - p.x_build[k]).squaredNorm();
-    };
-    if (n > parallel_grains) {
-#pragma omp parallel for schedule(static) reduction(max : worst)
-      for (long k = 0; k < n; ++k) worst = std::max(worst, body(k));
-    } else {
-      for (long k = 0; k < n; ++k) worst = std::max(worst, body(k));
-    }
-    moved2_ = worst;
+    });
   }
   // Velocity at the time the next forces act, for velocity-dependent forces: v + h F/m with
   // last step's F. After the first half kick this is v(t) + dt a(t) = v(t+dt) + O(dt^2), so a
@@ -437,14 +442,7 @@ class Simulator {
         }
         return (p.x[k] - p.x_build[k]).squaredNorm();
       };
-      double worst = 0;
-      if (n > parallel_grains) {
-#pragma omp parallel for schedule(static) reduction(max : worst)
-        for (long k = 0; k < n; ++k) worst = std::max(worst, body(k));
-      } else {
-        for (long k = 0; k < n; ++k) worst = std::max(worst, body(k));
-      }
-      moved2_ = worst;
+      moved2_ = max_over_index(n, parallel_grains, body);
     }
   }
   void compute_forces_then_kick(double h) {
