@@ -58,26 +58,34 @@
 
 namespace dem {
 
-// The reference energy of Eq. (27): what an unloading starting in state s aims to give back.
+// The path's energies at one point: E of Eq. (25), the gross work W of the loading phases and
+// the work R given back (E = W - R).
+struct PathEnergies {
+  double E = 0, W = 0, R = 0;
+};
+// The reference energy of Eq. (27): what an unloading starting with energies q aims to give back.
 struct PrintedReference {
   static constexpr const char* model_name = "pournin";
-  template <class State> static double target(const State& s, double e2) { return e2 * s.E; }
+  static double target(const PathEnergies& q, double e2) { return e2 * q.E; }
 };
 struct GrossReference {
   static constexpr const char* model_name = "pournin_gross";
-  template <class State> static double target(const State& s, double e2) { return e2 * s.W - s.R; }
+  static double target(const PathEnergies& q, double e2) { return e2 * q.W - q.R; }
 };
 
-// Bookkeeping (the energy ledger, reversal and clamp counts) is kept only when asked for;
-// the path needs its last point, E, W and R, the current branch and its knee.
+// Bookkeeping (the energy ledger, reversal and clamp counts, E, W and R after every step) is
+// kept only when asked for. Without it the state holds E, W and R at the start of the current
+// branch only: along a branch they change by the branch's exact integral (a loading branch
+// only adds to W, an unloading one only to R), which is taken once, when the next branch
+// starts. Same path up to round-off, no work integral per step, a smaller state.
 template <class Reference, bool Bookkeeping = true>
 struct PourninPath {
   struct Coeffs {
     double k1, k2b, e2;  // loading slope, final elastic slope (N/m), restitution squared
   };
   struct Path {
-    double xi = 0, phi = 0;  // last point of the path
-    double E = 0;            // Eq. (25)
+    double xi = 0;           // last overlap of the path
+    double E = 0;            // Eq. (25): now (bookkeeping) or at the start of the branch (lean)
     double W = 0, R = 0;     // gross work of the loading phases, work given back (E = W - R)
     double xr = 0, fr = 0;   // start of the current branch
     double xx = 0, k2a = 0;  // knee and 2a slope of the current unloading
@@ -85,11 +93,26 @@ struct PourninPath {
     Branch branch = Branch::loading;
   };
   struct Book : Path {
+    double phi = 0;  // last force of the path (the lean state recomputes it: force_at(xi))
     int reversals = 0;
     int clamped_chord = 0, clamped_drop = 0;  // unloadings whose knee left [0, xi]
     Ledger ledger;
   };
   using State = std::conditional_t<Bookkeeping, Book, Path>;
+
+  // The force at the path's last point.
+  static double last_force(const Coeffs& c, const State& s) {
+    if constexpr (Bookkeeping) return s.phi; else return force_at(c, s, s.xi);
+  }
+  // E, W, R at the path's last point.
+  static PathEnergies energies(const Coeffs& c, const State& s) {
+    if constexpr (Bookkeeping) {
+      return {s.E, s.W, s.R};
+    } else {
+      const double w = work_along(c, s, s.xr, s.xi);
+      return {s.E + w, s.unloading ? s.W : s.W + w, s.unloading ? s.R - w : s.R};
+    }
+  }
 
   struct Unloading {
     double fr, k2a, xx;
@@ -121,8 +144,21 @@ struct PourninPath {
                                    std::array<double, 1>{s.xx});
   }
 
+  // E, W, R now; the lean state also folds its finished branch into them, so the caller must
+  // start the next branch at xi right after.
+  static PathEnergies close_branch(const Coeffs& c, State& s) {
+    const PathEnergies q = energies(c, s);
+    if constexpr (!Bookkeeping) {
+      s.E = q.E;
+      s.W = q.W;
+      s.R = q.R;
+    }
+    return q;
+  }
+
   static void begin_unloading(const Coeffs& c, State& s) {
-    const Unloading u = plan(c, s.xi, s.phi, Reference::target(s, c.e2));
+    const double phi = last_force(c, s);
+    const Unloading u = plan(c, s.xi, phi, Reference::target(close_branch(c, s), c.e2));
     s.unloading = true;
     s.xr = s.xi;
     s.fr = u.fr;
@@ -134,7 +170,7 @@ struct PourninPath {
     }
   }
 
-  static double stored(const Coeffs& c, const State& s) {
+  static double stored(const Coeffs& c, const State& s) requires Bookkeeping {
     if (s.unloading) return area_to_origin(c, s, s.xi);
     State t = s;
     begin_unloading(c, t);
@@ -161,28 +197,38 @@ struct PourninPath {
       begin_unloading(c, s);
     } else if (up && s.unloading) {  // reloading at slope k(1) from where we are
       if constexpr (Bookkeeping) ++s.reversals;
+      const double phi = last_force(c, s);
+      close_branch(c, s);
       s.unloading = false;
       s.xr = s.xi;
-      s.fr = s.phi;
+      s.fr = phi;
     }
-    const double dw = work_along(c, s, s.xi, x);
-    s.E += dw;
-    if (up) s.W += dw; else s.R -= dw;
-    s.xi = x;
-    s.phi = force_at(c, s, x);
+    double phi;
     if constexpr (Bookkeeping) {
+      const double dw = work_along(c, s, s.xi, x);
+      s.E += dw;
+      if (up) s.W += dw; else s.R -= dw;
+      s.xi = x;
+      s.phi = phi = force_at(c, s, x);
       s.ledger.add(dw, up);
       s.ledger.stored = stored(c, s);
+    } else {
+      s.xi = x;
+      phi = force_at(c, s, x);
     }
     if (s.unloading) s.branch = x > s.xx ? Branch::unloading : Branch::final_elastic;
     else s.branch = s.xr == 0.0 && s.fr == 0.0 ? Branch::loading : Branch::reloading;
-    return s.phi;
+    return phi;
   }
 
   static void restart_at(const Coeffs& c, State& s, double x) {
     s.xi = x;
-    s.phi = c.k1 * x;
-    s.E = s.W = 0.5 * c.k1 * x * x;
+    if constexpr (Bookkeeping) {
+      s.phi = c.k1 * x;
+      s.E = s.W = 0.5 * c.k1 * x * x;
+    } else {
+      s.E = s.W = 0.0;  // at the start of the branch, the origin
+    }
     s.R = 0.0;
     s.xr = s.fr = s.xx = s.k2a = 0.0;
     s.unloading = false;
@@ -249,14 +295,17 @@ struct PourninModel {
                                                s, g, coulomb_limit(p.mu, normal_force));
   }
 
-  // Per-contact output (ParaView): branch, the paper's E (Eq. 25), the gross work W of the
-  // loading phases and the work R given back (E = W - R), the knee of Eq. (27).
+  // Per-contact output (ParaView): branch, the knee of Eq. (27), and with bookkeeping the
+  // paper's E (Eq. 25), the gross work W of the loading phases and the work R given back
+  // (E = W - R).
   template <class Out> static void output(const NormalState& s, Out&& out) {
     out("branch", static_cast<int>(s.branch), true);
     if constexpr (Bookkeeping) out("reversals", s.reversals, true);
-    out("energy_E", s.E, false);
-    out("gross_work_W", s.W, false);
-    out("given_back_R", s.R, false);
+    if constexpr (Bookkeeping) {
+      out("energy_E", s.E, false);
+      out("gross_work_W", s.W, false);
+      out("given_back_R", s.R, false);
+    }
     out("knee_overlap", s.unloading ? s.xx : 0.0, false);
     if constexpr (Bookkeeping) out("clamped_unloadings", s.clamped_chord + s.clamped_drop, true);
   }

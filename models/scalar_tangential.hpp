@@ -30,8 +30,12 @@ struct ScalarTangential {
     const double len = g.overlap.norm();
     constexpr bool books = requires { s.ledger; };
     Ledger before;
-    if constexpr (books) before = s.ledger;
-    const double f_before = s.phi, len_before = s.xi;
+    double f_before = 0, len_before = 0;
+    if constexpr (books) {
+      before = s.ledger;
+      f_before = s.phi;
+      len_before = s.xi;
+    }
     double f = Law::advance(c, s, len);
     if (f > limit) {  // decision 1
       if constexpr (books) {

@@ -44,6 +44,9 @@
 #include <omp.h>
 #endif
 
+#ifndef DEM_PREFETCH
+#define DEM_PREFETCH 16
+#endif
 namespace dem {
 
 // body(k) for k in [0, n), over the OpenMP threads in contiguous blocks when n is large enough
@@ -465,6 +468,7 @@ class Simulator {
   // few microseconds on idle cores, far more when the cores are shared (threads then wait for
   // each other), and a loop over 8192 grains or slots takes 0.1 - 0.5 ms.
   static constexpr long parallel_grains = 8192, parallel_slots = 8192;
+  static constexpr std::uint32_t prefetch_ahead = DEM_PREFETCH;
 
   using Table = ContactTable<SlotState>;
   Table pairs_, walls_;
@@ -810,6 +814,7 @@ class Simulator {
       direct = direct_.data();
     }
     const Params& prm = Wall ? wall_params : params;
+    const std::uint32_t n_slots = static_cast<std::uint32_t>(T.slots());
     auto row = [&](long i, std::vector<Record>& mine, std::uint64_t& worst) {
       Vec3 own_f = Vec3::Zero(), own_arm = Vec3::Zero();
       // The slot's force f (on j) to the two grains: the row's sum, the partner's column.
@@ -832,6 +837,18 @@ class Simulator {
       for (std::uint32_t e = row_start[i]; e < row_start[i + 1]; ++e) {
         const std::uint32_t j = other[e];
         SlotState& c = rec[e];
+        if constexpr (!Wall) {
+          if (e + prefetch_ahead < n_slots) {
+            const std::uint32_t q = other[e + prefetch_ahead];
+            __builtin_prefetch(p.x + q);
+            __builtin_prefetch(p.v + q);
+            if constexpr (rotation) __builtin_prefetch(p.w + q);
+            if constexpr (needs_rate) __builtin_prefetch(p.vr + q);
+            if constexpr (needs_rate && rotation) __builtin_prefetch(p.wr + q);
+            __builtin_prefetch(col_force + q, 1);
+            if constexpr (rotation && tangential) __builtin_prefetch(col_arm + q, 1);
+          }
+        }
         double xi_n, r_min;
         Vec3 u;
         if constexpr (Wall) {

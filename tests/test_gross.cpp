@@ -421,3 +421,66 @@ BOOST_AUTO_TEST_CASE(dense_column_keeps_the_gross_ratio_within_the_bound) {
     if (alpha == 0.05) BOOST_CHECK_LE(worst_bound, 0.01 * (1 - e2));  // within 1% of 1 - e^2
   }
 }
+
+// --- the lean state (scenes without bookkeeping: deposition, benchmark) ---------------------
+
+// Without bookkeeping the path keeps E, W, R at the start of its branch and folds the branch's
+// exact integral in when the next one starts (models/pournin.hpp). It must be the same law:
+// on random contacts (reloads, clamps, drops) and on random 3D tangential springs that slide
+// and reverse, forces and branches agree with the bookkept path at every step, and E, W, R
+// agree at the end, to round-off (1e-12 of the largest force or energy: the two sum the same
+// trapezoids in a different grouping). A lean path that forgot to fold a branch (or folded
+// one twice) misses by the branch's whole work, orders of magnitude above.
+template <class Reference>
+void lean_follows_book() {
+  using Book = PourninPath<Reference, true>;
+  using Lean = PourninPath<Reference, false>;
+  const typename Book::Coeffs c{1e5, 0.3e5, 0.81};
+  const typename Lean::Coeffs cl{c.k1, c.k2b, c.e2};
+  std::mt19937 rng(7);
+  const double xi_max = 1e-5, f_scale = c.k1 * xi_max, w_scale = 0.5 * c.k1 * xi_max * xi_max;
+  int branches_seen = 0;
+  for (int trial = 0; trial < 300; ++trial) {
+    typename Book::State b;
+    typename Lean::State l;
+    for (double x : random_contact(rng, xi_max, 8)) {
+      const double fb = Book::advance(c, b, x), fl = Lean::advance(cl, l, x);
+      BOOST_REQUIRE_SMALL(fb - fl, 1e-12 * f_scale);
+      BOOST_REQUIRE(b.branch == l.branch);
+      branches_seen |= 1 << static_cast<int>(b.branch);
+    }
+    const PathEnergies q = Lean::energies(cl, l);
+    BOOST_REQUIRE_SMALL(q.E - b.E, 1e-12 * w_scale * 8);
+    BOOST_REQUIRE_SMALL(q.W - b.W, 1e-12 * w_scale * 8);
+    BOOST_REQUIRE_SMALL(q.R - b.R, 1e-12 * w_scale * 8);
+  }
+  BOOST_CHECK_EQUAL(branches_seen & 0x1e, 0x1e);  // loading, 2a, 2b and reloading all visited
+  // Tangential: the same law through ScalarTangential, with the Coulomb cut and reversals.
+  std::uniform_real_distribution<double> step(-0.3, 1.0), side(-1.0, 1.0);
+  int slides = 0;
+  for (int trial = 0; trial < 100; ++trial) {
+    typename Book::State b;
+    typename Lean::State l;
+    Vec3 xb = Vec3::Zero(), xl = Vec3::Zero();
+    const Vec3 dir = Vec3(1, side(rng), side(rng)).normalized();
+    for (int k = 0; k < 200; ++k) {
+      const Vec3 inc = 0.05 * xi_max * (step(rng) * dir + 0.3 * Vec3(side(rng), side(rng), side(rng)));
+      const double limit = 0.4 * f_scale * (1.0 + 0.5 * std::sin(0.1 * k));
+      TangentialGeometry gb{xb + inc, inc, Vec3::Zero(), 1.0}, gl{xl + inc, inc, Vec3::Zero(), 1.0};
+      const Vec3 fb = ScalarTangential<Book>::force(c, b, gb, limit);
+      const Vec3 fl = ScalarTangential<Lean>::force(cl, l, gl, limit);
+      BOOST_REQUIRE_SMALL((fb - fl).norm(), 1e-12 * f_scale);
+      BOOST_REQUIRE_SMALL((gb.overlap - gl.overlap).norm(), 1e-12 * xi_max);
+      BOOST_REQUIRE(b.branch == l.branch);
+      slides += b.branch == Branch::sliding;
+      xb = gb.overlap;
+      xl = gl.overlap;
+    }
+  }
+  BOOST_CHECK_GT(slides, 100);  // the cut was exercised
+}
+
+BOOST_AUTO_TEST_CASE(lean_state_follows_the_bookkept_path) {
+  lean_follows_book<PrintedReference>();
+  lean_follows_book<GrossReference>();
+}
