@@ -479,6 +479,7 @@ class Simulator {
   std::vector<Vec3> col_force_, col_arm_;
   std::vector<std::uint8_t> direct_;                  // per slot: scattered by its thread
   std::vector<std::uint32_t> mixed_start_, mixed_slot_;  // per grain: its exchange slots
+  std::vector<std::size_t> pair_block_;  // rows of each thread's block (balance_pair_blocks)
   int plan_threads_ = 0;
   bool plan_ok_ = false;  // false after every build
   std::vector<Record> closed_pairs_, closed_walls_;
@@ -734,13 +735,20 @@ class Simulator {
     return r;
   }
 
-  // Rows are split into T contiguous blocks, [n t / T, n (t + 1) / T), one per thread.
+  // Rows are split into T contiguous blocks, one per thread: the wall rows into equal numbers
+  // of grains, the pair rows into nearly equal numbers of slots (the work; grains at the free
+  // surface or by the floor have fewer or more partners), [pair_block_[t], pair_block_[t + 1]).
   static std::size_t block_begin(std::size_t n, int t, int T) { return n * t / T; }
-  static int block_of(std::size_t r, std::size_t n, int T) {
-    int t = static_cast<int>(r * T / std::max<std::size_t>(n, 1));
-    while (t + 1 < T && block_begin(n, t + 1, T) <= r) ++t;
-    while (t > 0 && block_begin(n, t, T) > r) --t;
-    return t;
+  void balance_pair_blocks(int T) {
+    const std::vector<std::uint32_t>& row = pairs_.rows.row;
+    const std::size_t n = pairs_.grains(), slots = pairs_.slots();
+    pair_block_.assign(T + 1, n);
+    pair_block_[0] = 0;
+    for (int t = 1; t < T; ++t) {
+      const std::size_t goal = slots * t / T;
+      const std::size_t r = std::lower_bound(row.begin(), row.begin() + n, goal) - row.begin();
+      pair_block_[t] = std::max(pair_block_[t - 1], r);
+    }
   }
   // Which pair slots scatter their force straight into the partner's column sum. Grain k's
   // column sum is, for any T, the sum from zero of its column slots' forces in ascending slot
@@ -756,7 +764,9 @@ class Simulator {
     const Table& P = pairs_;
     const std::size_t n = P.grains();
     std::vector<int> first_block(n, -1), row_block(n);
-    for (std::size_t i = 0; i < n; ++i) row_block[i] = block_of(i, n, T);
+    balance_pair_blocks(T);
+    for (int t = 0; t < T; ++t)
+      for (std::size_t i = pair_block_[t]; i < pair_block_[t + 1]; ++i) row_block[i] = t;
     for (std::size_t i = 0; i < n; ++i)
       for (std::uint32_t e = P.rows.row[i]; e < P.rows.row[i + 1]; ++e) {
         int& b = first_block[P.rows.other[e]];
@@ -929,13 +939,14 @@ class Simulator {
     if (nt > 1) {
 #pragma omp parallel num_threads(nt) reduction(min : bad)
       {
-        // Our own blocks (block_begin), not the runtime's: scatter_plan relies on them. Block b
+        // Our own blocks (pair_block_, block_begin), not the runtime's: scatter_plan relies on them. Block b
         // keeps its closed contacts in closed_parts_[b]; should the runtime give fewer threads
         // than asked, each takes several blocks (a grain's column is still summed by one
         // block at a time, in order).
         const int t = omp_get_thread_num(), T_ = omp_get_num_threads();
         for (int b = t; b < nt; b += T_) {
-          const long lo = static_cast<long>(block_begin(n, b, nt)), hi = static_cast<long>(block_begin(n, b + 1, nt));
+          const long lo = static_cast<long>(Wall ? block_begin(n, b, nt) : pair_block_[b]);
+          const long hi = static_cast<long>(Wall ? block_begin(n, b + 1, nt) : pair_block_[b + 1]);
           for (long i = lo; i < hi; ++i) row(i, closed_parts_[b], bad);
         }
       }
