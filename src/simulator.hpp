@@ -592,6 +592,22 @@ class Simulator {
             p.R.data(), p.m.data(), p.inv_m.data(), p.inv_I.data()};
   }
 
+  // Eq. (2): velocity of grain b relative to grain i at the contact point, normal n, from the
+  // velocities and spins given (those of the drift, or the predicted ones); for a wall
+  // (grain 1, at rest) only grain b's.
+  template <bool Wall>
+  DEM_HOT static Vec3 relative_velocity(const Vec3* v, const Vec3* w, const double* R, std::size_t i,
+                                        std::size_t b, const Vec3& n) {
+    Vec3 vc = v[b], arm = Vec3::Zero();
+    if constexpr (rotation) arm = R[b] * w[b];
+    if constexpr (!Wall) {
+      vc -= v[i];
+      if constexpr (rotation) arm += R[i] * w[i];
+    }
+    if constexpr (rotation) vc += n.cross(arm);
+    return vc;
+  }
+
   // The heart of the contact loop, shared by grain-grain and grain-wall contacts: given u_n
   // and xi_n, evaluate the model on the slot's state and return f, the force on grain j
   // (Eq. 7). Grain 1 of the paper is i, grain 2 is j; for a wall, grain 1 is the wall (at
@@ -612,28 +628,14 @@ class Simulator {
       // Eq. (2) at mid-step, with the velocities the drift used. The mid-step normal is left
       // unnormalised: its length is 1 - O(angle^2), a third-order term here.
       const Vec3 u_mid = 0.5 * (c.u + u);
-      Vec3 vc = p.v[b], arm = Vec3::Zero();
-      if constexpr (rotation) arm = p.R[b] * p.w[b];
-      if constexpr (!Wall) {
-        vc -= p.v[i];
-        if constexpr (rotation) arm += p.R[i] * p.w[i];
-      }
-      if constexpr (rotation) vc += u_mid.cross(arm);
+      const Vec3 vc = relative_velocity<Wall>(p.v, p.w, p.R, i, b, u_mid);
       double sdt = spring_dt_;
       if constexpr (events)  // [event-aware] the first sample's spring moves over the time in contact
         if (c.event.phase == EventState::touched) sdt *= double(c.event.s);
       const TransportedSpring s = transport_spring(c.tangential.overlap, c.u, u, vc, sdt);
       TangentialGeometry tg{s.overlap, s.increment, Vec3::Zero(), c.m_t};
-      if constexpr (needs_rate) {  // Eq. (6), with the predicted velocities
-        Vec3 vcr = p.vr[b], armr = Vec3::Zero();
-        if constexpr (rotation) armr = p.R[b] * p.wr[b];
-        if constexpr (!Wall) {
-          vcr -= p.vr[i];
-          if constexpr (rotation) armr += p.R[i] * p.wr[i];
-        }
-        if constexpr (rotation) vcr += u.cross(armr);
-        tg.rate = -tangential_part(vcr, u);
-      }
+      if constexpr (needs_rate)  // Eq. (6), with the predicted velocities
+        tg.rate = -tangential_part(relative_velocity<Wall>(p.vr, p.wr, p.R, i, b, u), u);
       f += Model::tangential_force(prm, c.tangential.state, tg, phi);
       c.tangential.overlap = tg.overlap;
     }
