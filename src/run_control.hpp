@@ -45,6 +45,9 @@ struct Limits {
   long max_steps;
   double max_wall_seconds;
   bool resumable = true;  // the case keeps its running state (cli::keep): checkpoints, restarts
+  // An output folder holding results is refused without --overwrite; false (benchmark, whose
+  // repeats go to one folder): its files are replaced, and there is no --overwrite.
+  bool fresh_out = true;
 };
 
 namespace detail {
@@ -70,9 +73,10 @@ class Control {
   std::string program() const { return case_ + "-" + model_; }
 
   void add_options(po::options_description& d) {
+    d.add_options()("config", po::value<std::string>(), "read options from FILE (INI: key = value, long option names; the command line overrides it)");
+    if (limits_.fresh_out)
+      d.add_options()("overwrite", po::bool_switch(&overwrite_), "write into an output folder that holds an earlier run's results");
     d.add_options()
-        ("config", po::value<std::string>(), "read options from FILE (INI: key = value, long option names; the command line overrides it)")
-        ("overwrite", po::bool_switch(&overwrite_), "write into an output folder that holds an earlier run's results")
         ("max-steps", po::value(&max_steps_)->default_value(limits_.max_steps),
          "stop (checkpoint, exit status 4) after this many steps in all, >= 1")
         ("max-wall-seconds", po::value(&max_wall_)->default_value(limits_.max_wall_seconds),
@@ -165,6 +169,12 @@ class Control {
     }
     kept_.push_back(std::move(k));
   }
+  // Grains the case adds later (cli::adds_grains): a restart file may hold that many, and the
+  // resolution check counts their speed.
+  void adds_grains(std::size_t grains, double speed) {
+    later_grains_.push_back(grains);
+    later_speed_ = std::max(later_speed_, speed);
+  }
 
   template <class Sim>
   void operator()(Sim& sim) {
@@ -173,6 +183,15 @@ class Control {
     last_step_ = sim.steps;
     if (sim.steps == first_step_) return;
     if ((sim.steps & 63) == 0 && !sim.finite()) sim.fail(sim.nonfinite_diagnosis());
+    limits(sim, (sim.steps & 15) == 0);
+    if (checkpoint_every_ > 0 && sim.steps % checkpoint_every_ == 0) checkpoint(sim, checkpoint_path(), "running");
+  }
+
+  // Signals, --max-steps and (if `clock`) --max-wall-seconds: stop the run there. Part of the
+  // hook; a loop that calls the hook only once (benchmark) calls this between chunks of steps
+  // that end at multiples of 16 steps and at max_steps().
+  template <class Sim>
+  void limits(Sim& sim, bool clock = true) {
     if (detail::caught_signal != 0) {
       const int sig = detail::caught_signal;
       stop(sim, 128 + sig, std::string(sig == SIGINT ? "SIGINT" : sig == SIGTERM ? "SIGTERM" : "a signal") +
@@ -180,10 +199,10 @@ class Control {
     }
     if (sim.steps >= max_steps_)
       stop(sim, exit_limit, "--max-steps = " + std::to_string(max_steps_) + " reached at t = " + fmt(sim.time) + " s");
-    if ((sim.steps & 15) == 0 && clock_.seconds() > max_wall_)
+    if (clock && clock_.seconds() > max_wall_)
       stop(sim, exit_limit, "--max-wall-seconds = " + fmt(max_wall_) + " reached after step " + std::to_string(sim.steps));
-    if (checkpoint_every_ > 0 && sim.steps % checkpoint_every_ == 0) checkpoint(sim, checkpoint_path(), "running");
   }
+  long max_steps() const { return max_steps_; }
 
   // The run ended normally: say so in the provenance (a restart from a checkpoint written at
   // the very last step is then refused: that run is complete).
@@ -214,6 +233,8 @@ class Control {
   double max_wall_ = 0;
   VtkOutput* vtk_ = nullptr;
   std::vector<Kept> kept_;
+  std::vector<std::size_t> later_grains_;
+  double later_speed_ = 0;
   Stopwatch clock_;
   nlohmann::json provenance_;
 
@@ -233,7 +254,7 @@ class Control {
       check_resolution(sim);
       if (fs::exists(out) && !fs::is_directory(out))
         throw ParameterError("--out = " + out_ + " is a file: allowed a folder");
-      if (fs::exists(out) && !fs::is_empty(out)) {
+      if (fs::exists(out) && !fs::is_empty(out) && limits_.fresh_out) {
         if (!overwrite_)
           throw ParameterError("--out = " + out_ + " holds an earlier run's results: allowed a new or empty folder, or --overwrite (or --restart " +
                                (out / "checkpoint.h5").string() + " to continue it)");
@@ -293,7 +314,7 @@ class Control {
     if (!vm_.count("t-c")) return;
     const double t_c = vm_["t-c"].as<double>();
     const auto& p = sim.particles;
-    double X = 0, V = 0;
+    double X = 0, V = later_speed_;
     for (std::size_t k = 0; k < p.size(); ++k) {
       X = std::max(X, p.x[k].cwiseAbs().maxCoeff() + p.R[k]);
       V = std::max(V, p.v[k].norm());
@@ -377,7 +398,8 @@ class Control {
     }
     const std::size_t grains = sim.particles.size();
     sim.visit_state(r);
-    if (sim.particles.size() != grains)
+    if (sim.particles.size() != grains &&
+        std::find(later_grains_.begin(), later_grains_.end(), sim.particles.size()) == later_grains_.end())
       throw restart::Error(what + " holds " + std::to_string(sim.particles.size()) + " grains, this configuration " +
                            std::to_string(grains) + ": allowed a file of the same scene");
     for (const Kept& k : kept_) k.load(r.bytes("case/" + k.name));

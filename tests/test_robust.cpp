@@ -5,6 +5,7 @@
 #define BOOST_TEST_MODULE robust
 #include <boost/test/unit_test.hpp>
 
+#include <cmath>
 #include <cstring>
 
 #include "../cases/column/column.hpp"
@@ -159,7 +160,6 @@ BOOST_AUTO_TEST_CASE(input_refusals_leave_earlier_output_alone) {
   expect_refusal("column-pournin", with({"--max-steps", "0"}), d, "--max-steps = 0 is out of range", keep);
   expect_refusal("column-pournin", with({"--max-wall-seconds", "-1"}), d, "--max-wall-seconds = -1 is out of range", keep);
   expect_refusal("column-pournin", with({"--checkpoint-every", "-5"}), d, "--checkpoint-every = -5 is out of range", keep);
-  expect_refusal("bead_on_plane-pournin", with({"--checkpoint-every", "5"}, true), d, "does not support restarts", keep);
   // Overlaps the positions cannot resolve: refused even with --overwrite, nothing touched.
   expect_refusal("column-pournin", with({"--t-c", "1e-20"}, true), d, "--t-c = 1e-20 is out of range: allowed t_c >= ", keep);
   expect_refusal("deposition-viscoelastic", with({"--t-c", "1e-18", "--grains", "20"}, true), d, "--t-c = 1e-18 is out of range", keep);
@@ -200,6 +200,157 @@ BOOST_AUTO_TEST_CASE(collision_restart_is_bitwise) {
   TempDir t("collision");
   restart_matches("collision-walton", {"--angle", "40", "--vtk-every", "7"}, 150, t.path, "pair");
   restart_matches("collision-pournin", {"--angle", "60", "--wall", "--mu", "0.2", "--vtk-every", "7"}, 160, t.path, "wall");
+}
+
+BOOST_AUTO_TEST_CASE(bead_on_plane_restart_is_bitwise) {
+  TempDir t("bead");
+  // The bead rests on the plane from the first step on: every checkpoint is mid-contact; the
+  // paper's model is on a reloading branch with its knee and counters in the record.
+  restart_matches("bead_on_plane-pournin", {"--duration", "0.01", "--sample-every", "7", "--vtk-every", "1000"}, 12345,
+                  t.path, "bead");
+}
+
+namespace {
+// A small bed for the impact (cases/impact): two layers of 8 x 8 grains of 0.96 mm, the
+// upper one in the hollows of the lower, 0.1 um above touching (in contact from step ~70 on),
+// periodic over 8 mm x 8 mm; `bad` moves one upper grain into its neighbour (more
+// than half a radius of overlap) or makes one grain so small that its mass is 0 (its motion
+// becomes non-finite).
+void write_small_bed(const fs::path& f, const std::string& bad = "") {
+  const double s = 1e-3, d = 0.96e-3, R = d / 2, h = std::sqrt(d * d - 0.5 * s * s);
+  std::ostringstream o;
+  o.precision(17);
+  o << "impact test bed\n\n128 atoms\n1 atom types\n\n0 " << 8 * s << " xlo xhi\n0 " << 8 * s << " ylo yhi\n0 0.01 zlo zhi\n\nAtoms # sphere\n\n";
+  int id = 0;
+  for (int layer = 0; layer < 2; ++layer)
+    for (int i = 0; i < 8; ++i)
+      for (int j = 0; j < 8; ++j) {
+        ++id;
+        double x = std::fmod((i + 0.5 + 0.5 * layer) * s, 8 * s), y = std::fmod((j + 0.5 + 0.5 * layer) * s, 8 * s);
+        const double z = R + 1e-7 + layer * (h + 2e-7);
+        double dia = d;
+        if (bad == "overlap" && id == 2) x += 0.3e-3;
+        if (bad == "nonfinite" && id == 70) dia = 1e-120;
+        o << id << " 1 " << dia << " 2500 " << x << " " << y << " " << z << "\n";
+      }
+  write(f, o.str());
+}
+// Whether the projectile (the last grain) overlaps a grain of the bed in a restart file.
+bool projectile_touches(const fs::path& file) {
+  dem::restart::Reader r(file, file.string());
+  std::vector<dem::Vec3> x;
+  std::vector<double> R;
+  std::vector<std::uint32_t> id;
+  r("particles/x", x);
+  r("particles/R", R);
+  r("particles/id", id);
+  std::size_t p = id.size();
+  for (std::size_t k = 0; k < id.size(); ++k)
+    if (id[k] == id.size() - 1) p = k;
+  BOOST_TEST_REQUIRE(p < id.size());
+  for (std::size_t k = 0; k < id.size(); ++k)
+    if (k != p && (x[k] - x[p]).norm() < R[k] + R[p]) return true;
+  return false;
+}
+const std::vector<std::string> impact_args{"--bed", "bed.data", "--diameter", "1.5e-3", "--drop-height", "0.01", "--relax", "1e-3",
+                                           "--max-time", "0.004", "--vtk-every", "100", "--quiet"};
+}  // namespace
+
+// The relax lasts 500 steps (dt = t_c/50), the projectile, dropped a skin above the bed at
+// 0.44 m/s, touches it about 110 steps later and bounces off by step ~800. Checkpoints in the
+// relax, at its last step, at the first step after it (the projectile just in), and with the
+// projectile pressing into the bed.
+BOOST_AUTO_TEST_CASE(impact_restart_is_bitwise) {
+  TempDir t("impact");
+  write_small_bed(t.path / "bed.data");
+  for (long stop : {210L, 500L, 501L, 650L}) restart_matches("impact-walton", impact_args, stop, t.path, "impact" + std::to_string(stop));
+  BOOST_TEST(!projectile_touches(t.path / "impact501_part/checkpoint.h5"));
+  BOOST_TEST(projectile_touches(t.path / "impact650_part/checkpoint.h5"), "the checkpoint at step 650 should fall mid-impact");
+  // The frames of a restarted run continue the collection: one per 100 steps, none twice.
+  const std::string pvd = slurp(t.path / "impact650_part/vtk/particles.pvd");
+  int frames = 0;
+  for (std::size_t at = pvd.find("<DataSet"); at != std::string::npos; at = pvd.find("<DataSet", at + 1)) ++frames;
+  BOOST_TEST(frames == 26);  // steps 0, 100, ..., 2500
+  // Model and scene mismatches, and a change of the physics, are refused, nothing touched.
+  const fs::path ck = "impact650_part/checkpoint.h5", keep = t.path / "impact650_part";
+  expect_refusal("impact-pournin", {"--restart", ck.string()}, t.path, "was written by impact-walton, another model: allowed a file of impact-pournin", keep);
+  expect_refusal("bead_on_plane-walton", {"--restart", ck.string()}, t.path, "was written by the scene impact (impact-walton)", keep);
+  expect_refusal("deposition-walton", {"--restart", ck.string()}, t.path, "was written by the scene impact", keep);
+  BOOST_TEST_REQUIRE(run("bead_on_plane-walton", {"--out", "bead", "--max-steps", "10"}, t.path).status == 4);
+  expect_refusal("impact-walton", {"--restart", "bead/checkpoint.h5"}, t.path, "was written by the scene bead_on_plane (bead_on_plane-walton)", keep);
+  expect_refusal("impact-walton", {"--restart", ck.string(), "--drop-height", "0.02"}, t.path,
+                 "--drop-height = 0.02 differs from the restart file's: allowed 0.01", keep);
+}
+
+// The relax (the bed alone, before the projectile) is watched like the rest of the run: grains
+// through each other, or a non-finite state (checked every 64 steps), stop it with the
+// diagnosis, a last frame and the state (cases/impact). Before, neither was seen until the
+// relax was over, without frame or state.
+BOOST_AUTO_TEST_CASE(impact_failure_during_the_relax_is_diagnosed) {
+  TempDir t("impact_failure");
+  const fs::path& d = t.path;
+  for (const std::string bad : {"overlap", "nonfinite"}) {
+    write_small_bed(d / (bad + ".data"), bad);
+    std::vector<std::string> a = impact_args;
+    a[1] = bad + ".data";
+    a.insert(a.end(), {"--out", bad});
+    const Outcome r = run("impact-walton", a, d);
+    BOOST_TEST_CONTEXT(bad) {
+      BOOST_TEST(r.status == 3, r.err);
+      BOOST_TEST(r.err_lines() == 1);
+      const std::string want = bad == "overlap" ? "error: at step 1, t = 0 s grain 1 and grain 9 overlap by"
+                                                : "error: the simulation became non-finite at step 64, t = 0.000128 s: position of grain 69";
+      BOOST_TEST(r.err.find(want) != std::string::npos, r.err);
+      BOOST_TEST(r.err.find("state in " + bad + "/failure.h5") != std::string::npos, r.err);
+      BOOST_TEST(fs::exists(d / bad / "failure.h5"));
+      BOOST_TEST(fs::exists(d / bad / "vtk/particles.pvd"));
+      BOOST_TEST(!fs::exists(d / bad / "summary.json"));
+      BOOST_TEST(slurp(d / bad / "provenance.json").find("\"status\": \"failed\"") != std::string::npos);
+    }
+  }
+}
+
+// The benchmark writes the provenance files and stops at its limits like every case (its timed
+// loop looks at them between chunks of 64 steps), but keeps no checkpoints and writes over its
+// own folder (cases/benchmark/run repeats into one).
+BOOST_AUTO_TEST_CASE(benchmark_provenance_and_limits) {
+  TempDir t("benchmark");
+  const fs::path& d = t.path;
+  write_small_bed(d / "bed.data");
+  const std::vector<std::string> a{"--bed", "bed.data", "--warmup", "100", "--steps", "1000", "--quiet", "--out", "b"};
+  const Outcome r = run("benchmark-walton", a, d);
+  BOOST_TEST_REQUIRE(r.status == 0, r.err);
+  const std::string prov = slurp(d / "b/provenance.json");
+  for (const char* k : {"\"program\": \"benchmark-walton\"", "\"git_commit\"", "\"command_line\"", "\"status\": \"complete\"",
+                        "\"final_step\": 1100"})
+    BOOST_TEST(prov.find(k) != std::string::npos, "provenance lacks " << k);
+  BOOST_TEST(slurp(d / "b/config.ini").find("steps = 1000\n") != std::string::npos);
+  BOOST_TEST(run("benchmark-walton", a, d).status == 0);  // a repeat into the same folder
+  for (long stop : {50L, 600L, 1099L}) {  // in the warm-up, and in the timed loop off the 64-step chunks
+    std::vector<std::string> l = a;
+    const std::string out = "l" + std::to_string(stop);
+    l.back() = out;
+    l.insert(l.end(), {"--max-steps", std::to_string(stop)});
+    const Outcome s = run("benchmark-walton", l, d);
+    BOOST_TEST_CONTEXT(stop) {
+      BOOST_TEST(s.status == 4, s.err);
+      BOOST_TEST(s.err.find("--max-steps = " + std::to_string(stop) + " reached") != std::string::npos, s.err);
+      BOOST_TEST(slurp(d / out / "provenance.json").find("\"stopped_at_step\": " + std::to_string(stop)) != std::string::npos);
+      BOOST_TEST(!fs::exists(d / out / "summary.json"));
+      BOOST_TEST(!fs::exists(d / out / "checkpoint.h5"));
+    }
+  }
+  std::vector<std::string> w = a;
+  w[5] = "100000000";
+  w.back() = "w";
+  w.insert(w.end(), {"--max-wall-seconds", "0.5"});
+  const Outcome s = run("benchmark-walton", w, d);
+  BOOST_TEST(s.status == 4, s.err);
+  BOOST_TEST(s.err.find("--max-wall-seconds = 0.5 reached") != std::string::npos, s.err);
+  BOOST_TEST(s.seconds < 30);
+  expect_refusal("benchmark-walton", {"--bed", "bed.data", "--out", "b", "--checkpoint-every", "5"}, d,
+                 "--checkpoint-every = 5 is out of range: allowed 0 (benchmark-walton does not support restarts)", d / "b");
+  expect_refusal("benchmark-walton", {"--bed", "bed.data", "--out", "b", "--steps", "0"}, d, "--steps = 0 is out of range", d / "b");
 }
 
 // 3D, frictional, dense, periodic sideways, grains re-sorted in memory every 20 builds.

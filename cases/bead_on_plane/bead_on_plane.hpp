@@ -25,6 +25,7 @@
 
 #include "../../models/common.hpp"
 #include "../../src/integrator.hpp"
+#include "../../src/keep.hpp"
 #include "../../src/simulator.hpp"
 
 namespace dem::bead_on_plane {
@@ -90,35 +91,46 @@ Result run(const Config& cfg, Hook&& hook = {}) {
   const double weight = cfg.mass * cfg.g;
   const long n = static_cast<long>(std::ceil(cfg.duration / dt));
   const long late = n - n / 10;
-  double last_violation = 0.0;
-  double lo_x = 1e300, hi_x = -1e300, lo_f = 1e300, hi_f = -1e300, sum_x = 0;
-  hook(sim);
-  for (long k = 1; k <= n; ++k) {
+  // The running state, plain data: a checkpoint carries it (cli::keep), a restart resumes it.
+  struct Running {
+    double last_violation = 0.0;
+    double lo_x = 1e300, hi_x = -1e300, lo_f = 1e300, hi_f = -1e300, sum_x = 0;
+    int reversals = 0, clamped = 0;
+    double final_overlap = 0, final_force_over_weight = 0;
+  } st;
+  cli::keep(hook, "running", st);
+  cli::keep(hook, "history", res.history);
+  hook(sim);  // on --restart: the saved state (step k = sim.steps done)
+  for (long k = sim.steps + 1; k <= n; ++k) {
     sim.step();
-    hook(sim);
     if (k % 1024 == 0) sim.require_finite();
     const auto& cs = sim.wall_contacts();
     const double xi = cs.empty() ? 0.0 : cs[0].overlap, phi = cs.empty() ? 0.0 : cs[0].normal_force;
-    if (std::abs(phi / weight - 1.0) > cfg.tolerance) last_violation = sim.time;
+    if (std::abs(phi / weight - 1.0) > cfg.tolerance) st.last_violation = sim.time;
     if (k % cfg.sample_every == 0) res.history.push_back({sim.time, xi, phi});
     if (k > late) {
-      lo_x = std::min(lo_x, xi); hi_x = std::max(hi_x, xi); sum_x += xi;
-      lo_f = std::min(lo_f, phi); hi_f = std::max(hi_f, phi);
+      st.lo_x = std::min(st.lo_x, xi); st.hi_x = std::max(st.hi_x, xi); st.sum_x += xi;
+      st.lo_f = std::min(st.lo_f, phi); st.hi_f = std::max(st.hi_f, phi);
     }
     if (!cs.empty()) {
-      res.reversals = cs[0].normal.reversals;
+      st.reversals = cs[0].normal.reversals;
       if constexpr (requires { cs[0].normal.clamped_chord; })
-        res.clamped = cs[0].normal.clamped_chord + cs[0].normal.clamped_drop;
+        st.clamped = cs[0].normal.clamped_chord + cs[0].normal.clamped_drop;
     }
-    res.final_overlap = xi;
-    res.final_force_over_weight = phi / weight;
+    st.final_overlap = xi;
+    st.final_force_over_weight = phi / weight;
+    hook(sim);  // after the step's bookkeeping: a checkpoint holds all of it
   }
+  res.reversals = st.reversals;
+  res.clamped = st.clamped;
+  res.final_overlap = st.final_overlap;
+  res.final_force_over_weight = st.final_force_over_weight;
   sim.require_finite();
-  res.settled = last_violation < 0.9 * sim.time;  // held for the last 10% at least
-  if (res.settled) res.t_e = last_violation;
-  res.late_mean_overlap = sum_x / double(n - late);
-  res.late_overlap_range = hi_x - lo_x;
-  res.late_force_range = (hi_f - lo_f) / weight;
+  res.settled = st.last_violation < 0.9 * sim.time;  // held for the last 10% at least
+  if (res.settled) res.t_e = st.last_violation;
+  res.late_mean_overlap = st.sum_x / double(n - late);
+  res.late_overlap_range = st.hi_x - st.lo_x;
+  res.late_force_range = (st.hi_f - st.lo_f) / weight;
   // Gravity's work = kinetic energy + work done on the contact (energy ledger), relative to
   // the potential energy released, m g xi.
   res.energy_balance_error =

@@ -29,7 +29,7 @@ int main(int argc, char** argv) {
     cli::VtkConfig vtk_cfg;
     cli::add_vtk_options(d, vtk_cfg);
     cli::add_contact_options(d, cfg.spec, false);
-    cli::Control control("bead_on_plane", SelectedModel::name, {1000000000, 86400.0, false});
+    cli::Control control("bead_on_plane", SelectedModel::name, {1000000000, 86400.0});
     control.add_options(d);
     if (!control.parse(argc, argv, d)) return 0;
 

@@ -18,6 +18,7 @@
 // Larger beds: --replicate n puts n x n copies side by side (80,000 and 320,000 grains).
 #pragma once
 
+#include <algorithm>
 #include <chrono>
 #include <cmath>
 #include <ctime>
@@ -94,8 +95,10 @@ double bytes_per_grain(const Sim& sim) {
 }
 
 // Integrator: VelocityVerlet, or EventVerlet (cases/accuracy/cost.cpp measures what it costs).
-template <class Model, class Integrator = VelocityVerlet, class Progress>
-Result run(const Config& cfg, Progress&& progress) {
+// Hook (optional): the run control (src/run_control.hpp), called before the warm-up and after
+// each of its steps; in the timed loop only its limits, between chunks of steps.
+template <class Model, class Integrator = VelocityVerlet, class Progress, class Hook = NoHook>
+Result run(const Config& cfg, Progress&& progress, Hook&& hook = {}) {
   require(cfg.replicate >= 1 && cfg.replicate <= 64, "--replicate", cfg.replicate, "1 <= replicate <= 64");
   require(cfg.steps >= 1, "--steps", double(cfg.steps), "steps >= 1");
   require(cfg.warmup >= 0, "--warmup", double(cfg.warmup), "warmup >= 0");
@@ -118,16 +121,26 @@ Result run(const Config& cfg, Progress&& progress) {
 
   Result r;
   r.grains = sim.particles.size();
-  for (long s = 0; s < cfg.warmup; ++s) { sim.step(); progress(sim.steps, sim.time); }
+  hook(sim);
+  for (long s = 0; s < cfg.warmup; ++s) { sim.step(); progress(sim.steps, sim.time); hook(sim); }
   sim.require_finite();
   r.kinetic_energy_start = sim.kinetic_energy();
   const long builds0 = sim.neighbour_builds();
   const auto t0 = std::chrono::steady_clock::now();
   const std::clock_t c0 = std::clock();
-  for (long s = 0; s < cfg.steps; ++s) { sim.step(); progress(sim.steps, sim.time); }
+  // In chunks that end at multiples of 64 steps and at the hook's --max-steps, where the hook
+  // looks at its limits (signals, steps, wall time): inside a chunk, nothing but the steps.
+  for (long done = 0; done < cfg.steps;) {
+    long chunk = std::min(cfg.steps - done, 64 - (sim.steps & 63));
+    if constexpr (requires { hook.max_steps(); }) chunk = std::clamp(hook.max_steps() - sim.steps, 1L, chunk);
+    for (long s = 0; s < chunk; ++s) { sim.step(); progress(sim.steps, sim.time); }
+    done += chunk;
+    if constexpr (requires { hook.limits(sim); }) hook.limits(sim);
+  }
   r.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   r.cpu_seconds = double(std::clock() - c0) / CLOCKS_PER_SEC;
   sim.require_finite();
+  hook(sim);
   r.steps = cfg.steps;
   r.builds = sim.neighbour_builds() - builds0;
   r.particle_steps_per_second = double(r.grains) * r.steps / r.seconds;

@@ -5,7 +5,7 @@
 
 #include <iostream>
 
-#include "../../src/cli.hpp"
+#include "../../src/run_control.hpp"
 #include "benchmark.hpp"
 #include "selected_model.hpp"
 
@@ -28,11 +28,16 @@ int main(int argc, char** argv) {
         ("skin", cli::po::value(&cfg.skin)->default_value(cfg.skin), "neighbour skin (m)")
         ("out", cli::po::value(&out)->default_value(out), "output folder");
     cli::add_quiet_option(d, quiet);
-    if (!cli::parse(argc, argv, d)) return 0;
+    // Provenance (OUT/config.ini, OUT/provenance.json), --max-steps (warm-up and timed steps
+    // together) and --max-wall-seconds; no checkpoints (a measurement is not resumed), and the
+    // folder's files are replaced (cases/benchmark/run repeats into one folder).
+    cli::Control control("benchmark", SelectedModel::name, {1000000000, 86400.0, false, false});
+    control.add_options(d);
+    if (!control.parse(argc, argv, d)) return 0;
     require(threads >= 0 && threads <= 1024, "--threads", threads, "0 <= threads <= 1024");
     if (threads > 0) omp_set_num_threads(threads);
     cli::Progress progress(quiet);
-    const benchmark::Result r = benchmark::run<SelectedModel>(cfg, progress);
+    const benchmark::Result r = benchmark::run<SelectedModel>(cfg, progress, control);
     nlohmann::json j{{"code", "ours"},
                      {"model", SelectedModel::name},
                      {"case", "benchmark"},
@@ -53,6 +58,7 @@ int main(int argc, char** argv) {
     const auto dir = cli::output_dir(out);
     cli::write_json(dir / "summary.json", j);
     std::cout << j.dump() << "\n";
+    control.finish();
     return 0;
   });
 }

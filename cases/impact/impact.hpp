@@ -35,6 +35,7 @@
 
 #include "../../models/common.hpp"
 #include "../../src/bed.hpp"
+#include "../../src/keep.hpp"
 #include "../../src/simulator.hpp"
 
 namespace dem::impact {
@@ -80,7 +81,9 @@ struct Scene : SceneTraits {
   using Neighbours = CellGrid;
   template <class Sim, class Out>
   static void particle_fields(const Sim& sim, std::size_t k, Out&& out) {
-    out("projectile", sim.particles.id[k] == sim.particles.size() - 1 ? 1.0 : 0.0, true);
+    std::size_t projectile = sim.particles.size() - 1;  // the last grain, or, in the relax, none:
+    if constexpr (requires { sim.projectile_id; }) projectile = sim.projectile_id;
+    out("projectile", sim.particles.id[k] == projectile ? 1.0 : 0.0, true);
   }
 };
 
@@ -96,6 +99,22 @@ inline void validate(const Config& c) {
   require(c.g > 0 && std::isfinite(c.g), "--gravity", c.g, "gravity > 0 (m/s^2)");
 }
 
+// The simulator of this scene, which knows the projectile's id (the bed's size) so that the
+// frames of the relax, before it exists, mark no grain as the projectile.
+template <class Model>
+struct ImpactSimulator : Simulator<Model, Scene> {
+  using Simulator<Model, Scene>::Simulator;
+  std::size_t projectile_id = 0;
+};
+
+// What the run has measured so far, plain data: a checkpoint carries it (cli::keep).
+struct Running {
+  bool impacted = false;  // the relax is over and the projectile is in
+  double t0 = 0, ke0 = 0, pe0 = 0, stored0 = 0, z_start = 0, slow_since = -1;
+  double path_dissipated = 0, max_depth = 0;
+  std::size_t max_projectile_contacts = 0;
+};
+
 template <class Model, class Hook, class Progress>
 Result run(const Config& cfg, Hook&& hook, Progress&& progress) {
   validate(cfg);
@@ -105,7 +124,7 @@ Result run(const Config& cfg, Hook&& hook, Progress&& progress) {
   const double dt = cfg.dt == 0.0 ? cfg.spec.t_c / 50.0 : cfg.dt;
   check_time_step(dt, Model::critical_time_step(params, true));
 
-  Simulator<Model, Scene> sim(params, dt);
+  ImpactSimulator<Model> sim(params, dt);
   sim.box = bed.box;
   sim.gravity = Vec3(0, 0, -cfg.g);
   double d_mean = 0;
@@ -123,45 +142,17 @@ Result run(const Config& cfg, Hook&& hook, Progress&& progress) {
     for (std::size_t k = 0; k < sim.particles.size(); ++k) e += sim.particles.m[k] * cfg.g * sim.particles.x[k].z();
     return e;
   };
-  // The bed alone, with this model's own contact histories.
-  while (sim.time < cfg.relax - 0.5 * dt) { sim.step(); progress(sim.steps, sim.time); }
-  sim.require_finite();
-
-  // The projectile, above the middle, a skin above the highest grain under it.
   const double Dp = cfg.diameter, Rp = 0.5 * Dp;
   const Vec3 c = 0.5 * (bed.box.lo + bed.box.hi);
   const Vec3 L = bed.box.length();
   require(Dp + 2 * d_mean < 0.5 * std::min(L.x(), L.y()), "--diameter", Dp,
           "diameter < half the bed's width minus two grains (" + fmt(0.5 * std::min(L.x(), L.y()) - 2 * d_mean) + " m)");
-  double top = 0;
-  for (std::size_t k = 0; k < sim.particles.size(); ++k) {
-    const Vec3& x = sim.particles.x[k];
-    Vec3 d = x - c;
-    for (int a = 0; a < 2; ++a) d[a] -= L[a] * std::round(d[a] / L[a]);
-    if (std::hypot(d.x(), d.y()) < Rp + sim.particles.R[k]) top = std::max(top, x.z() + sim.particles.R[k]);
-  }
-  const double z0 = top + sim.skin + Rp;
   res.v0 = std::sqrt(2 * cfg.g * cfg.drop_height);
   const double mp = cfg.projectile_density * pi / 6 * Dp * Dp * Dp;
-  // The projectile is the last grain (its id is the bed's size, whatever the memory order).
-  sim.particles.add(Vec3(c.x(), c.y(), z0), Rp, mp, Vec3(0, 0, -res.v0));
-  const std::uint32_t projectile = static_cast<std::uint32_t>(sim.particles.size() - 1);
-  sim.restart();
   res.impact_energy = 0.5 * mp * res.v0 * res.v0;
-  // From here on the simulator's ledger balances exactly: KE - KE0 = W_gravity - W_contacts.
-  sim.reset_energy_ledger();
-  const double t0 = sim.time, ke0 = sim.kinetic_energy(), pe0 = potential();
-  // What the bed's contacts hold at the impact: the work done on them from here on is what
-  // they dissipate plus the change of what they hold (not all of what they hold at the end).
-  double stored0 = 0;
-  if constexpr (keeps_books<typename Simulator<Model, Scene>::model_type>()) {
-    for (const auto& cc : sim.pair_contacts()) stored0 += cc.normal.ledger.stored + cc.tangential.state.ledger.stored;
-    for (const auto& cc : sim.wall_contacts()) stored0 += cc.normal.ledger.stored + cc.tangential.state.ledger.stored;
-  }
-  Simulator<Model, Scene>& run = sim;
-  const double z_start = z0 - Rp;  // lowest point at the start
-  double slow_since = -1;
-  hook(run);
+  // The projectile is the last grain (its id is the bed's size, whatever the memory order).
+  const std::uint32_t projectile = static_cast<std::uint32_t>(bed.grains.size());
+  sim.projectile_id = projectile;
   using RunModel = typename Simulator<Model, Scene>::model_type;
   auto path = [&](const auto& c) {  // dissipated on the model's own force-overlap paths
     if constexpr (keeps_books<RunModel>())
@@ -169,38 +160,96 @@ Result run(const Config& cfg, Hook&& hook, Progress&& progress) {
     else
       return 0.0;
   };
-  // Contacts open at the impact count from there: subtract what they had dissipated before.
-  for (const auto& cc : run.pair_contacts()) res.path_dissipated -= path(cc);
-  for (const auto& cc : run.wall_contacts()) res.path_dissipated -= path(cc);
+  Running st;
+  cli::keep(hook, "running", st);
+  cli::keep(hook, "samples", res.samples);
+  cli::adds_grains(hook, bed.grains.size() + 1, res.v0);
+
+  // The projectile, above the middle, a skin above the highest grain under it.
+  auto drop_the_projectile = [&] {
+    sim.require_finite();
+    double top = 0;
+    for (std::size_t k = 0; k < sim.particles.size(); ++k) {
+      const Vec3& x = sim.particles.x[k];
+      Vec3 d = x - c;
+      for (int a = 0; a < 2; ++a) d[a] -= L[a] * std::round(d[a] / L[a]);
+      if (std::hypot(d.x(), d.y()) < Rp + sim.particles.R[k]) top = std::max(top, x.z() + sim.particles.R[k]);
+    }
+    const double z0 = top + sim.skin + Rp;
+    sim.particles.add(Vec3(c.x(), c.y(), z0), Rp, mp, Vec3(0, 0, -res.v0));
+    sim.restart();
+    // From here on the simulator's ledger balances exactly: KE - KE0 = W_gravity - W_contacts.
+    sim.reset_energy_ledger();
+    st.impacted = true;
+    st.t0 = sim.time;
+    st.ke0 = sim.kinetic_energy();
+    st.pe0 = potential();
+    st.z_start = z0 - Rp;  // lowest point at the start
+    st.slow_since = -1;
+    // What the bed's contacts hold at the impact: the work done on them from here on is what
+    // they dissipate plus the change of what they hold (not all of what they hold at the end).
+    if constexpr (keeps_books<RunModel>()) {
+      for (const auto& cc : sim.pair_contacts()) st.stored0 += cc.normal.ledger.stored + cc.tangential.state.ledger.stored;
+      for (const auto& cc : sim.wall_contacts()) st.stored0 += cc.normal.ledger.stored + cc.tangential.state.ledger.stored;
+    }
+    // Contacts open at the impact count from there: subtract what they had dissipated before.
+    for (const auto& cc : sim.pair_contacts()) st.path_dissipated -= path(cc);
+    for (const auto& cc : sim.wall_contacts()) st.path_dissipated -= path(cc);
+  };
+  // The bed alone first, with this model's own contact histories. The hook runs from the
+  // first step on (frames, limits, signals, checkpoints, the failure diagnosis: a non-finite
+  // state or grains through each other stop the run with a last frame and its state). The
+  // projectile is dropped just before the first step after the relax, so that no checkpoint
+  // falls between its arrival and the step that takes it into the neighbour lists: the frames
+  // of the relax show the bed alone, the projectile appears in the next one.
+  auto relaxing = [&] { return sim.time < cfg.relax - 0.5 * dt; };
+  hook(sim);  // on --restart: the saved state, in the relax or after the impact
+  if (sim.particles.size() != bed.grains.size() + (st.impacted ? 1 : 0))
+    throw std::runtime_error("the restart file's grains do not match its phase of the run (" + std::to_string(sim.particles.size()) +
+                             " grains, " + (st.impacted ? "after" : "before") + " the impact): allowed a file of this scene");
+  while (!st.impacted) {
+    if (!relaxing()) { drop_the_projectile(); break; }
+    sim.step();
+    progress(sim.steps, sim.time);
+    if ((sim.steps & 63) == 0) sim.require_finite();
+    hook(sim);
+  }
+
+  Simulator<Model, Scene>& run = sim;
+  const double t0 = st.t0;
   for (;;) {
     run.step();
-    hook(run);
-    for (const auto& cc : run.closed_pairs()) res.path_dissipated += path(cc);
-    for (const auto& cc : run.closed_wall_contacts()) res.path_dissipated += path(cc);
+    for (const auto& cc : run.closed_pairs()) st.path_dissipated += path(cc);
+    for (const auto& cc : run.closed_wall_contacts()) st.path_dissipated += path(cc);
     progress(run.steps, run.time - t0, cfg.max_time);
     const std::size_t k = run.index_of(projectile);
     const Vec3& v = run.particles.v[k];
-    const double depth = z_start - (run.particles.x[k].z() - Rp);
-    res.max_depth = std::max(res.max_depth, depth);
+    const double depth = st.z_start - (run.particles.x[k].z() - Rp);
+    st.max_depth = std::max(st.max_depth, depth);
     if (run.steps % 10 == 0) res.samples.push_back({run.time - t0, depth, v.norm()});
     const bool slow = v.norm() < 0.01 * std::max(res.v0, 1e-3);
-    if (slow && slow_since < 0) slow_since = run.time - t0;
-    if (!slow) slow_since = -1;
+    if (slow && st.slow_since < 0) st.slow_since = run.time - t0;
+    if (!slow) st.slow_since = -1;
     if (run.steps % 500 == 0) {
       run.require_finite();
       std::size_t n = 0;
       for (const auto& cc : run.pair_contacts())
         if (cc.i == k || cc.j == k) ++n;
-      res.max_projectile_contacts = std::max(res.max_projectile_contacts, n);
+      st.max_projectile_contacts = std::max(st.max_projectile_contacts, n);
     }
-    if (slow_since >= 0 && run.time - t0 - slow_since >= cfg.settle) break;
+    hook(sim);  // after the step's bookkeeping: a checkpoint holds all of it
+    if (st.slow_since >= 0 && run.time - t0 - st.slow_since >= cfg.settle) break;
     if (run.time - t0 >= cfg.max_time) break;
   }
+  res.max_depth = st.max_depth;
+  res.max_projectile_contacts = st.max_projectile_contacts;
+  res.path_dissipated = st.path_dissipated;
+  const double z_start = st.z_start, ke0 = st.ke0, pe0 = st.pe0, stored0 = st.stored0;
   run.require_finite();
   const std::size_t k = run.index_of(projectile);
   res.final_depth = z_start - (run.particles.x[k].z() - Rp);
   res.total_drop = cfg.drop_height + res.final_depth;
-  res.stopping_time = slow_since >= 0 ? slow_since : -1;
+  res.stopping_time = st.slow_since >= 0 ? st.slow_since : -1;
   res.end_time = run.time - t0;
   res.steps = run.steps;
   res.potential_lost = pe0 - potential();

@@ -37,7 +37,7 @@ int main(int argc, char** argv) {
     cli::add_vtk_options(d, vtk_cfg);
     cli::add_contact_options(d, cfg.spec, true);
     cli::add_quiet_option(d, quiet);
-    cli::Control control("impact", SelectedModel::name, {10000000000, 7 * 86400.0, false});
+    cli::Control control("impact", SelectedModel::name, {10000000000, 7 * 86400.0});
     control.add_options(d);
     if (!control.parse(argc, argv, d)) return 0;
     require(threads >= 0 && threads <= 1024, "--threads", threads, "0 <= threads <= 1024");
