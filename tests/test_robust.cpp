@@ -162,7 +162,7 @@ BOOST_AUTO_TEST_CASE(input_refusals_leave_earlier_output_alone) {
   expect_refusal("column-pournin", with({"--checkpoint-every", "-5"}), d, "--checkpoint-every = -5 is out of range", keep);
   // Overlaps the positions cannot resolve: refused even with --overwrite, nothing touched.
   expect_refusal("column-pournin", with({"--t-c", "1e-20"}, true), d, "--t-c = 1e-20 is out of range: allowed t_c >= ", keep);
-  expect_refusal("deposition-viscoelastic", with({"--t-c", "1e-18", "--grains", "20"}, true), d, "--t-c = 1e-18 is out of range", keep);
+  expect_refusal("deposition-walton", with({"--t-c", "1e-18", "--grains", "20"}, true), d, "--t-c = 1e-18 is out of range", keep);
   expect_refusal("column-pournin", with({"--dt", "1e-30"}, true), d, "--dt = 1e-30 is out of range: allowed dt >= ", keep);
   // An earlier run's folder.
   expect_refusal("column-pournin", with({}), d, "--out = prior holds an earlier run's results: allowed a new or empty folder, or --overwrite", keep);
@@ -273,11 +273,15 @@ BOOST_AUTO_TEST_CASE(impact_restart_is_bitwise) {
   BOOST_TEST(frames == 26);  // steps 0, 100, ..., 2500
   // Model and scene mismatches, and a change of the physics, are refused, nothing touched.
   const fs::path ck = "impact650_part/checkpoint.h5", keep = t.path / "impact650_part";
-  expect_refusal("impact-pournin", {"--restart", ck.string()}, t.path, "was written by impact-walton, another model: allowed a file of impact-pournin", keep);
-  expect_refusal("bead_on_plane-walton", {"--restart", ck.string()}, t.path, "was written by the scene impact (impact-walton)", keep);
+  // (Another model's file: this one stamped as impact-pournin's, which keeps the sanitized
+  // build, .ci/run, to one impact binary.)
+  put_bytes(t.path / "other_model.h5", bytes_of(t.path / ck));
+  dem::restart::stamp(t.path / "other_model.h5", "impact-pournin", "impact");
+  expect_refusal("impact-walton", {"--restart", "other_model.h5"}, t.path, "was written by impact-pournin, another model: allowed a file of impact-walton", keep);
+  expect_refusal("bead_on_plane-pournin", {"--restart", ck.string()}, t.path, "was written by the scene impact (impact-walton)", keep);
   expect_refusal("deposition-walton", {"--restart", ck.string()}, t.path, "was written by the scene impact", keep);
-  BOOST_TEST_REQUIRE(run("bead_on_plane-walton", {"--out", "bead", "--max-steps", "10"}, t.path).status == 4);
-  expect_refusal("impact-walton", {"--restart", "bead/checkpoint.h5"}, t.path, "was written by the scene bead_on_plane (bead_on_plane-walton)", keep);
+  BOOST_TEST_REQUIRE(run("bead_on_plane-pournin", {"--out", "bead", "--max-steps", "10"}, t.path).status == 4);
+  expect_refusal("impact-walton", {"--restart", "bead/checkpoint.h5"}, t.path, "was written by the scene bead_on_plane (bead_on_plane-pournin)", keep);
   expect_refusal("impact-walton", {"--restart", ck.string(), "--drop-height", "0.02"}, t.path,
                  "--drop-height = 0.02 differs from the restart file's: allowed 0.01", keep);
 }
@@ -367,14 +371,14 @@ BOOST_AUTO_TEST_CASE(signals_checkpoint_and_resume) {
   const fs::path& d = t.path;
   std::vector<std::string> full = deposition_args;
   full.insert(full.end(), {"--out", "full"});
-  BOOST_TEST_REQUIRE(run("deposition-viscoelastic", full, d).status == 0);
+  BOOST_TEST_REQUIRE(run("deposition-walton", full, d).status == 0);
   for (int sig : {SIGINT, SIGTERM}) {
     const std::string out = sig == SIGINT ? "int" : "term";
     std::vector<std::string> a = deposition_args;
     a.insert(a.end(), {"--out", out});
     const auto t0 = std::chrono::steady_clock::now();
     // Once the run has started (its provenance is written), wait a little and signal it.
-    const Outcome r = run("deposition-viscoelastic", a, d, 60, [&](pid_t pid) {
+    const Outcome r = run("deposition-walton", a, d, 60, [&](pid_t pid) {
       if (!fs::exists(d / out / "provenance.json")) return false;
       if (std::chrono::steady_clock::now() - t0 < std::chrono::milliseconds(300)) return false;
       kill(pid, sig);
@@ -387,7 +391,7 @@ BOOST_AUTO_TEST_CASE(signals_checkpoint_and_resume) {
       BOOST_TEST(fs::exists(d / out / "checkpoint.h5"));
       BOOST_TEST(fs::exists(d / out / "vtk/particles.pvd"));  // the last frame
       BOOST_TEST(!fs::exists(d / out / "summary.json"));
-      const Outcome resumed = run("deposition-viscoelastic", {"--restart", out + "/checkpoint.h5", "--quiet"}, d);
+      const Outcome resumed = run("deposition-walton", {"--restart", out + "/checkpoint.h5", "--quiet"}, d);
       BOOST_TEST_REQUIRE(resumed.status == 0, resumed.err);
       expect_same_output(d / "full", d / out);
     }
