@@ -297,10 +297,11 @@ struct PourninModel {
     return std::max(1.0, 4.5 * (1.0 - e2) / e2);
   }
 
-  static double critical_time_step(const Params& p, bool tangential) {
+  // `contacts`: a grain's largest number of simultaneous contacts (README, "Stability").
+  static double critical_time_step(const Params& p, bool tangential, double contacts = 1) {
     double k = p.k1n * std::max(1.0, resolved_k2a_ratio(p.alpha, p.e2n));
     if (tangential) k = std::max(k, p.k1t * std::max(1.0, resolved_k2a_ratio(p.alpha_t, p.e2t)));
-    return 2.0 / std::sqrt(k);
+    return 2.0 / std::sqrt(contacts * k);
   }
 };
 

@@ -121,12 +121,24 @@ struct ViscoelasticT {
   // Overlap at which the contact stops acting on the grains (Sec. III: when xi_n is back to 0).
   static double release_overlap(const Params&, const NormalState&, double) { return 0.0; }
 
-  // Velocity Verlet is stable for omega dt < 2; with damping ratio z the limit of the
-  // central-difference scheme is (2/omega)(sqrt(1+z^2) - z). omega^2 = k/m_eff = kn.
-  static double critical_time_step(const Params& p, bool tangential) {
-    auto limit = [](double k, double c) {
-      const double w = std::sqrt(k), z = c / (2.0 * w);
-      return 2.0 / w * (std::sqrt(1.0 + z * z) - z);
+  // Linear stability limit of our velocity Verlet on the damped oscillator xi'' + c xi' + k xi = 0
+  // (per unit mass). The dashpot sees the predicted rate v_n + dt a_n (Simulator::predict_rates),
+  // not the half-step velocity of the classic central-difference scheme, whose limit
+  // (2/omega)(sqrt(1 + z^2) - z) (z = c/(2 omega)) is 23 % too large here at e = 0.5, 56 % at
+  // e = 0.1. The amplification matrix of (x, v, a) loses stability through the eigenvalue -1:
+  // with x_n = -x_{n-1}, v_n = v_{n-1} forces v = 0, then x_n = x + dt^2 a/2 and a_n = -k x_n -
+  // c dt a give k dt^2 + 4 c dt - 4 = 0, i.e.
+  //   dt_crit = 2 (sqrt(k + c^2) - c) / k = (2/omega)(sqrt(1 + 4 z^2) - 2 z)
+  // (checked against the measured onset of growth, tests/test_stability.cpp).
+  // `contacts`: a grain's largest number of simultaneous contacts in the scene. The damping is
+  // stiffness-proportional (c/k is the same for every contact, walls included), so the scene's
+  // modes decouple with c_mode = (c/k) omega_mode^2, and omega_mode^2 <= contacts * k (README,
+  // "Stability"): the limit is that of (contacts k, contacts c), which decreases with both.
+  static double critical_time_step(const Params& p, bool tangential, double contacts = 1) {
+    auto limit = [contacts](double k, double c) {
+      k *= contacts;
+      c *= contacts;
+      return 2.0 * (std::sqrt(k + c * c) - c) / k;
     };
     double dt = limit(p.kn, p.cn);
     if (tangential) dt = std::min(dt, limit(p.kt, p.ct));

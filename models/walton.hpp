@@ -152,11 +152,12 @@ struct WaltonT {
     return std::max(s.ax - s.af / (p.k2n * m_eff), 0.0);
   }
 
-  // Stiffest slope is k(2a); velocity Verlet needs omega dt < 2 with omega^2 = k2/m_eff.
-  static double critical_time_step(const Params& p, bool tangential) {
+  // Stiffest slope is k(2a); velocity Verlet needs omega dt < 2 with omega^2 = k2/m_eff, and
+  // omega^2 <= contacts k2/m_eff for a grain with up to `contacts` contacts (README, "Stability").
+  static double critical_time_step(const Params& p, bool tangential, double contacts = 1) {
     double k = p.k2n;
     if (tangential) k = std::max(k, p.k2t);
-    return 2.0 / std::sqrt(k);
+    return 2.0 / std::sqrt(contacts * k);
   }
 };
 using Walton = WaltonT<>;

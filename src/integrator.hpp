@@ -7,6 +7,7 @@
 
 #include <algorithm>
 #include <cstdint>
+#include <string>
 
 #include "../models/common.hpp"
 
@@ -24,10 +25,28 @@ inline constexpr double resolved_fraction = 0.15;  // of 2/omega: omega dt <= 0.
 
 inline double allowed_time_step(double critical) { return resolved_fraction * critical; }
 
+// Scenes (README, "Stability"). A scene of linear contacts has M x'' + K x = 0 with
+// K = sum over contacts c of K_c, each K_c acting on the two grains of c only. With y = M^(1/2) x,
+// y.A y = sum_c y_c.A_c y_c <= sum_c ||A_c|| |y_c|^2 (A = M^(-1/2) K M^(-1/2), y_c the two
+// grains' part of y), and ||A_c|| is the contact's own omega_c^2 = k_c/m_eff,c (normal; the
+// tangential one k_t/m_t, its own mode). Collecting per grain:
+//   omega_max^2 <= max over grains i of sum over the contacts of i of omega_c^2.
+// Every model stores its stiffness per unit effective mass, so omega_c^2 is the same for every
+// pair, whatever the masses: omega_max^2 <= n kappa, n the largest number of simultaneous
+// contacts of a grain, kappa the model's stiffest omega_c^2. The bound is reached: a long chain
+// (interior grains, n = 2: 2 kappa, i.e. sqrt 2 times a single contact's frequency), a grain
+// between two walls, a light grain between heavy ones or against a wall (mass ratio -> inf: each
+// contact has m_eff -> m_light, both push on the light grain: 2 kappa). Mass ratios therefore
+// do not tighten it. The models take n as `contacts` in critical_time_step; scenes check
+// omega_max dt <= 0.3 with it. n: 1 for one collision, 2 for the column (a bead touches the
+// bead below and the one above, the lowest one the plate); 12 bounds equal spheres in 3D (the
+// kissing number), more with walls or polydispersity.
+//
 // allow_large (the cases' --allow-large-dt, for stability studies): a step beyond the limit
 // runs, with a one-line warning on stderr giving the factor; dt must still be finite and > 0.
-inline void check_time_step(double dt, double critical, bool allow_large = false) {
+inline void check_time_step(double dt, double critical, bool allow_large = false, int contacts = 1) {
   const double allowed = allowed_time_step(critical);
+  const std::string where = contacts > 1 ? " of a grain's " + std::to_string(contacts) + " contacts" : "";
   if (allow_large && std::isfinite(dt) && dt > allowed) {
     std::fprintf(stderr,
                  "warning: --dt = %s is %.3g times the allowed step %s s (%.3g times the linear stability limit); "
@@ -36,8 +55,19 @@ inline void check_time_step(double dt, double critical, bool allow_large = false
     return;
   }
   require(std::isfinite(dt) && dt > 0 && dt <= allowed, "--dt", dt,
-          "0 < dt <= " + fmt(allowed) + " s (omega dt <= 0.3 on the stiffest branch, so that a contact spans ~10 steps; the linear stability limit is " +
-              fmt(critical) + " s)");
+          "0 < dt <= " + fmt(allowed) + " s (omega dt <= 0.3 on the stiffest branch" + where +
+              ", so that a contact spans ~10 steps; the linear stability limit is " + fmt(critical) + " s)");
+}
+
+// Round-off. A contact whose largest overlap spans few units in the last place (ulps) of the
+// coordinates is not resolved: xi_n = R1 + R2 - |x2 - x1| is then a few ulps, rounded at every
+// step, and a collision restitutes what the rounding gives (at --speed 1e-12 m/s, R = 5 mm:
+// e_n = 0.896 for a target of 0.9, silently). Like the robust runs' check on --t-c
+// (src/run_control.hpp), an overlap must span 2^16 ulps of the largest coordinate: at that
+// scale the relative rounding of xi_n is 2^-16 = 1.5e-5 per step. Returns the smallest overlap
+// scale that passes.
+inline double resolved_overlap(double largest_coordinate) {
+  return std::ldexp(largest_coordinate * std::ldexp(1.0, -52), 16);
 }
 
 // Velocity Verlet, kick-drift-kick: v(t+dt/2) = v + dt/2 a(t); x(t+dt) = x + dt v(t+dt/2);

@@ -19,6 +19,7 @@ add_test(NAME paraview_scripts COMMAND bash ${CMAKE_SOURCE_DIR}/tests/test_parav
 dem_test(test_dense)
 dem_test(test_scenes)
 dem_test(test_events)
+dem_test(test_stability)
 # The short work-precision study (cases/accuracy): fitted orders and the event policy's targets.
 # Debian's python (the one with python3-matplotlib), else any python3.
 find_program(DEM_PYTHON NAMES python3 PATHS /usr/bin NO_DEFAULT_PATH)

@@ -19,6 +19,8 @@
 #include <algorithm>
 #include <cmath>
 #include <stdexcept>
+#include <string>
+#include <vector>
 
 #include "../../models/common.hpp"
 #include "../../src/keep.hpp"
@@ -48,6 +50,12 @@ struct Result {
   int reversals = 0;
   bool slid = false;                 // tangential force reached the Coulomb limit
   double u_rotation = 0;             // angle between u_n at start and end (rad)
+  // After the contact: each grain's spin (grain 1 is the wall's partner in a wall impact), and
+  // the contact-point velocity v_c of Eq. (2) (grain 2 relative to grain 1, or to the wall) in
+  // and out, along u_n and u_t = u_n x u_perp of the start and of the end of the contact.
+  double omega_out[2][3] = {};  // rad/s, per grain (plain data: the result is kept in restarts)
+  int grains = 0;
+  double vc_n_in = 0, vc_t_in = 0, vc_n_out = 0, vc_t_out = 0;
   long steps = 0;
   double dt = 0;
 };
@@ -80,6 +88,19 @@ Result run(const Config& cfg, Hook&& hook = {}) {
   require(cfg.touch_phase >= 0 && cfg.touch_phase < 1, "--touch-phase", cfg.touch_phase,
           "0 <= touch_phase < 1 (fraction of a step)");
   check_time_step(dt, Model::critical_time_step(params, true), cfg.allow_large_dt);
+  // Round-off: the largest overlap, ~speed t_c/pi (speed/omega), against 2^16 ulps of the
+  // largest coordinate (3 R for a pair: grain 2 at 2 R; 2 R at a wall). Named: the option out of
+  // the ordinary (--t-c if even 0.1 m/s would not resolve it, --speed otherwise).
+  {
+    const double X = (cfg.wall ? 2.0 : 3.0) * cfg.radius, need = resolved_overlap(X), tau = sp.t_c / pi;
+    if (!(cfg.speed * tau >= need)) {
+      const std::string why = " (the largest overlap, ~speed t_c/pi = " + fmt(cfg.speed * tau) + " m, must span 2^16 ulps of the coordinates, ~" +
+                              fmt(X) + " m: " + fmt(need) + " m; below that rounding sets the restitution)";
+      if (!(0.1 * tau >= need))
+        require(false, "--t-c", sp.t_c, "t_c >= " + fmt(pi * need / cfg.speed) + " s at --speed " + fmt(cfg.speed) + why);
+      require(false, "--speed", cfg.speed, "speed >= " + fmt(need / tau) + " m/s at --t-c " + fmt(sp.t_c) + why);
+    }
+  }
 
   Simulator<Model, Scene, Integrator> sim(params, dt);
   const double R = cfg.radius, m = cfg.density * 4.0 / 3.0 * pi * R * R * R;
@@ -179,6 +200,14 @@ Result run(const Config& cfg, Hook&& hook = {}) {
   const double xit_after = -contact_vel(u_end).dot(u_end.cross(up));
   res.e_t = xit_before != 0 ? -xit_after / xit_before : 0.0;
   res.u_rotation = std::acos(std::clamp(u0.dot(u_end), -1.0, 1.0));
+  res.grains = static_cast<int>(sim.particles.size());
+  for (int k = 0; k < res.grains; ++k)
+    for (int a = 0; a < 3; ++a) res.omega_out[k][a] = sim.particles.w[k][a];
+  const Vec3 vc1 = contact_vel(u_end);
+  res.vc_n_in = vc0.dot(u0);
+  res.vc_t_in = vc0.dot(u0.cross(up));
+  res.vc_n_out = vc1.dot(u_end);
+  res.vc_t_out = vc1.dot(u_end.cross(up));
   res.steps = sim.steps;
   return res;
 }

@@ -82,7 +82,13 @@ int main(int argc, char** argv) {
                      {"tangential_work_in", r.tangential.work_in},
                      {"tangential_work_returned", r.tangential.work_returned},
                      {"tangential_dissipated", r.tangential.dissipated()},
-                     {"slid", r.slid}};
+                     {"slid", r.slid},
+                     {"contact_velocity_in", {{"normal", r.vc_n_in}, {"tangential", r.vc_t_in}}},
+                     {"contact_velocity_out", {{"normal", r.vc_n_out}, {"tangential", r.vc_t_out}}}};
+    // Spin after the contact, per grain (rad/s; x along the line of centres at the start, the
+    // plane of motion x-y): a grain's rebound spin, which e_t alone does not give.
+    j["omega_out"] = nlohmann::json::array();
+    for (int k = 0; k < r.grains; ++k) j["omega_out"].push_back({r.omega_out[k][0], r.omega_out[k][1], r.omega_out[k][2]});
     cli::add_run_cost(j, r.steps, seconds, vtk);
     if (phases > 0) j["phases"] = phase_runs;
     const auto dir = cli::output_dir(out);

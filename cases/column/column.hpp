@@ -26,6 +26,7 @@
 #include <cmath>
 #include <map>
 #include <stdexcept>
+#include <string>
 #include <vector>
 
 #include "../../models/common.hpp"
@@ -97,6 +98,9 @@ inline void validate(const Config& c) {
     require(k >= 1 && k <= c.beads, "--record", k, "contact indices 1 .. beads");
 }
 
+// The largest number of simultaneous contacts of a bead (the scene's time-step bound).
+inline int contacts_per_grain(const Config& c) { return c.beads > 1 ? 2 : 1; }
+
 // Set up the stack; `hook(sim)` is called after every step (output, observers).
 // Integrator: VelocityVerlet (default) or EventVerlet (src/integrator.hpp).
 template <class Model, class Integrator = VelocityVerlet, class Hook = NoHook>
@@ -104,7 +108,20 @@ Result run(const Config& cfg, Hook&& hook = {}) {
   validate(cfg);
   const typename Model::Params params = Model::Params::calibrate(cfg.spec, false);
   const double dt = cfg.dt == 0.0 ? cfg.spec.t_c / 200.0 : cfg.dt;
-  check_time_step(dt, Model::critical_time_step(params, false), cfg.allow_large_dt);
+  // A bead touches the one below and the one above (the lowest, the plate): up to 2 contacts,
+  // so the chain's modes reach sqrt(2) times a single contact's frequency (src/integrator.hpp).
+  check_time_step(dt, Model::critical_time_step(params, false, contacts_per_grain(cfg)), cfg.allow_large_dt, contacts_per_grain(cfg));
+  // Round-off: the overlaps, ~|v0| t_c/pi, against 2^16 ulps of the top bead's height.
+  {
+    const double X = cfg.beads * (2 * cfg.radius + cfg.gap) + cfg.gap, need = resolved_overlap(X), tau = cfg.spec.t_c / pi;
+    if (!(-cfg.v0 * tau >= need)) {
+      const std::string why = " (overlaps ~|v0| t_c/pi = " + fmt(-cfg.v0 * tau) + " m must span 2^16 ulps of the coordinates, ~" + fmt(X) +
+                              " m: " + fmt(need) + " m; below that rounding sets the restitution)";
+      if (!(0.1 * tau >= need))
+        require(false, "--t-c", cfg.spec.t_c, "t_c >= " + fmt(pi * need / -cfg.v0) + " s at --v0 " + fmt(cfg.v0) + why);
+      require(false, "--v0", cfg.v0, "v0 <= " + fmt(-need / tau) + " m/s at --t-c " + fmt(cfg.spec.t_c) + why);
+    }
+  }
 
   ColumnSimulator<Model, Integrator> sim(params, dt);
   const double R = cfg.radius, l = cfg.gap;
