@@ -100,3 +100,132 @@ BOOST_AUTO_TEST_CASE_TEMPLATE(critical_step_against_measured_onset, Model, Model
     }
   }
 }
+
+namespace {
+
+// Wall | light grain (at rest, touching) | heavy grain falling on it, or heavy | light | heavy
+// closing in: the light grain has two contacts, each with m_eff -> m_light, so its own mode
+// reaches omega^2 = 2 kappa as the mass ratio grows, the scene bound with 2 contacts per grain.
+// Elastic (e = 1): the run returns KE(end)/KE(start), 1 when the step is stable.
+struct Squeeze : SceneTraits {
+  static constexpr bool rotation = false;
+  static constexpr bool tangential = false;
+  static constexpr bool walls = true;
+  using Neighbours = AllPairs;
+};
+
+template <class Model>
+double squeeze_energy_ratio(const ContactSpec& spec, double ratio, bool wall, double dt) {
+  const auto p = Model::Params::calibrate(spec, false);
+  Simulator<Model, Squeeze> sim(p, dt);
+  // speed: a largest overlap of about 1 % of R whatever the ratio (the heavy grain's energy
+  // goes into the two springs in series, stiffness kappa m / 2)
+  const double R = 0.005, m = 1e-3, M = ratio * m, v = 0.01 * R * (pi / spec.t_c) / std::sqrt(2 * (1 + ratio));
+  if (wall) {
+    sim.walls.push_back(Wall{Vec3::Zero(), Vec3::UnitZ(), 4 * R});
+    sim.particles.add(Vec3(0, 0, R), R, m);
+    sim.particles.add(Vec3(0, 0, 3 * R), R, M, Vec3(0, 0, -v));
+  } else {
+    sim.particles.add(Vec3(0, 0, -2 * R), R, M, Vec3(0, 0, 0.5 * v));  // not symmetric: the light grain's mode is excited
+    sim.particles.add(Vec3(0, 0, 0), R, m);
+    sim.particles.add(Vec3(0, 0, 2 * R), R, M, Vec3(0, 0, -v));
+  }
+  const double ke0 = sim.kinetic_energy();
+  // until every grain moves apart and no contact is left (or 2000 single contact durations)
+  for (long k = 0; k < static_cast<long>(2e4 * spec.t_c / dt); ++k) {
+    sim.step();
+    const double ke = sim.kinetic_energy();
+    if (!std::isfinite(ke) || ke > 1e3 * ke0) return 1e3;
+    if (sim.pair_contacts().empty() && sim.wall_contacts().empty() && k > 10) {
+      const auto& V = sim.particles.v;
+      const bool apart = wall ? (V[0].z() >= 0 && V[1].z() > V[0].z()) : (V[0].z() < V[1].z() && V[1].z() < V[2].z());
+      if (apart) return ke / ke0;
+    }
+  }
+  return sim.kinetic_energy() / ke0;
+}
+
+}  // namespace
+
+// The scene bound (src/integrator.hpp): omega_max^2 <= (largest number of contacts of a grain)
+// x kappa, here 2. Elastic squeezes (energy must come out unchanged), mass ratios 1 .. 1e6, steps
+// f times the bound's critical step. Measured (KE out / KE in):
+//  - at the allowed step (f = 0.15): within 1.002 (wall) and 1.005 (heavy-light-heavy) at ratio
+//    1, 1.0001 from ratio 100 on; up to f = 0.95: within 1.01 from ratio 100 on, while equal
+//    masses gain up to 43 % from contacts switching on and off (the single collision's effect,
+//    tests/test_collision.cpp), not from instability;
+//  - at f = sqrt 2, the single-contact limit the check used before: the wall squeeze gains a
+//    factor 1000 or goes through (RunFailure) from ratio 100 on, heavy-light-heavy from 1e4 on.
+BOOST_AUTO_TEST_CASE(scene_bound_mass_ratios) {
+  const ContactSpec spec{1.0, 1.0, 1e-4, 0.5, 1.0};
+  const auto p = Viscoelastic::Params::calibrate(spec, false);
+  const double crit = Viscoelastic::critical_time_step(p, false, 2);
+  BOOST_CHECK_CLOSE_FRACTION(crit * std::sqrt(2.0), Viscoelastic::critical_time_step(p, false), 1e-12);
+  for (bool wall : {true, false})
+    for (double ratio : {1.0, 1e2, 1e4, 1e6}) {
+      auto gain = [&](double f) {
+        try { return squeeze_energy_ratio<Viscoelastic>(spec, ratio, wall, f * crit); } catch (const RunFailure&) { return 1e3; }
+      };
+      BOOST_TEST_INFO((wall ? "wall" : "heavy-light-heavy") << ", mass ratio " << ratio);
+      BOOST_CHECK_LE(gain(0.15), wall ? 1.003 : 1.006);
+      if (ratio >= 1e2)
+        for (double f : {0.5, 0.8, 0.95}) {
+          BOOST_TEST_INFO("f = " << f);
+          BOOST_CHECK_LE(gain(f), 1.015);
+        }
+      if (ratio >= (wall ? 1e2 : 1e4)) BOOST_CHECK_GE(gain(std::sqrt(2.0)), 100.0);
+    }
+}
+
+// The 1000-bead column at l_i = 0 (cases/column), elastic, over a fixed window: its beads do
+// not come apart within minutes of run time (e = 0.9: 4.8e6 steps, 24 s simulated, still one
+// block), so the test follows the mechanical energy KE + sum of the contacts' stored energy
+// over 6000 steps (about two passes of the compression wave up the column at the bound) and
+// returns its largest value over its initial one.
+template <class Integrator>
+double column_energy_growth(double f, long steps) {
+  column::Config c;
+  c.beads = 1000;
+  c.spec = ContactSpec{1.0, 1.0, 1e-4, 0.5, 1.0};
+  const auto p = Viscoelastic::Params::calibrate(c.spec, false);
+  column::ColumnSimulator<Viscoelastic, Integrator> sim(p, f * Viscoelastic::critical_time_step(p, false, 2));
+  const double R = c.radius;
+  sim.walls.push_back(Wall{Vec3::Zero(), Vec3::UnitZ(), 4 * R});
+  for (int k = 0; k < c.beads; ++k) sim.particles.add(Vec3(0, 0, R + k * 2 * R), R, c.mass, Vec3(0, 0, c.v0));
+  const double e0 = sim.kinetic_energy();
+  double worst = 1;
+  for (long k = 0; k < steps; ++k) {
+    sim.step();
+    double e = sim.kinetic_energy();
+    for (const auto& x : sim.pair_contacts()) e += x.normal.ledger.stored;
+    for (const auto& x : sim.wall_contacts()) e += x.normal.ledger.stored;
+    if (!std::isfinite(e)) return 1e300;
+    worst = std::max(worst, e / e0);
+    if (worst > 1e6) return worst;
+  }
+  return worst;
+}
+
+// Measured (largest energy / initial over the window, f = dt / the bound's critical step, 2
+// contacts per bead): 1.00001 at the allowed step f = 0.15, 1.0002 at 0.5, 1.0026 at 0.99;
+// beyond it the chain's shortest mode blows up at once: beads go through each other at step 313
+// (f = 1.01), 65 (1.05), 18 (1.1), 10 (sqrt 2, the single-contact limit the check used before).
+// The linear onset is the bound to 1 %. Between 0.8 and 0.95 the run fails too, but late (after
+// 3000 - 4700 steps, 1200 - 1700 t_c): contacts that open and close behind the wave gain energy
+// at each closing (tests/test_collision.cpp, large_steps_gain_energy_at_collisions), which
+// compounds over the column; the 0.15 of the allowed step is far from it.
+BOOST_AUTO_TEST_CASE(scene_bound_column_of_1000) {
+  auto growth = [](double f, long steps) {
+    try { return column_energy_growth<VelocityVerlet>(f, steps); } catch (const RunFailure&) { return 1e300; }
+  };
+  BOOST_CHECK_LE(growth(0.15, 6000), 1.0 + 1e-4);
+  BOOST_CHECK_LE(growth(0.5, 6000), 1.0 + 1e-3);
+  BOOST_CHECK_LE(growth(0.99, 6000), 1.0 + 1e-2);
+  for (double f : {1.01, 1.05, std::sqrt(2.0)}) {
+    BOOST_TEST_INFO("f = " << f);
+    BOOST_CHECK_GE(growth(f, 400), 1e6);
+  }
+  // and the event-aware policy (the cases' default) has the same limit
+  BOOST_CHECK_LE(column_energy_growth<EventVerlet>(0.5, 6000), 1.0 + 1e-3);
+  BOOST_CHECK_GE(growth(1.05, 400), 1e6);
+}

@@ -88,17 +88,21 @@ Result run(const Config& cfg, Hook&& hook = {}) {
   require(cfg.touch_phase >= 0 && cfg.touch_phase < 1, "--touch-phase", cfg.touch_phase,
           "0 <= touch_phase < 1 (fraction of a step)");
   check_time_step(dt, Model::critical_time_step(params, true), cfg.allow_large_dt);
-  // Round-off: the largest overlap, ~speed t_c/pi (speed/omega), against 2^16 ulps of the
-  // largest coordinate (3 R for a pair: grain 2 at 2 R; 2 R at a wall). Named: the option out of
-  // the ordinary (--t-c if even 0.1 m/s would not resolve it, --speed otherwise).
+  // Round-off: an overlap scale ~V t_c/pi, V the fastest grain (speed/2 for a pair, in the
+  // centre-of-mass frame), against 2^16 ulps of the largest coordinate (3 R for a pair: grain 2
+  // at 2 R; 2 R at a wall): the robust runs' criterion (src/run_control.hpp), checked here
+  // first so that the message names the option out of the ordinary (--t-c if even 0.1 m/s
+  // would not resolve it, --speed otherwise). At the limit rounding moves e_n by 2e-5.
   {
     const double X = (cfg.wall ? 2.0 : 3.0) * cfg.radius, need = resolved_overlap(X), tau = sp.t_c / pi;
-    if (!(cfg.speed * tau >= need)) {
-      const std::string why = " (the largest overlap, ~speed t_c/pi = " + fmt(cfg.speed * tau) + " m, must span 2^16 ulps of the coordinates, ~" +
-                              fmt(X) + " m: " + fmt(need) + " m; below that rounding sets the restitution)";
-      if (!(0.1 * tau >= need))
-        require(false, "--t-c", sp.t_c, "t_c >= " + fmt(pi * need / cfg.speed) + " s at --speed " + fmt(cfg.speed) + why);
-      require(false, "--speed", cfg.speed, "speed >= " + fmt(need / tau) + " m/s at --t-c " + fmt(sp.t_c) + why);
+    const double share = cfg.wall ? 1.0 : 0.5;
+    if (!(share * cfg.speed * tau >= need)) {
+      const std::string why = " (overlaps ~" + std::string(cfg.wall ? "speed " : "speed/2 ") + "t_c/pi = " + fmt(share * cfg.speed * tau) +
+                              " m must span 2^16 ulps of the coordinates, ~" + fmt(X) + " m: " + fmt(need) +
+                              " m; below that rounding sets the restitution)";
+      if (!(share * 0.1 * tau >= need))
+        require(false, "--t-c", sp.t_c, "t_c >= " + fmt(pi * need / (share * cfg.speed)) + " s at --speed " + fmt(cfg.speed) + why);
+      require(false, "--speed", cfg.speed, "speed >= " + fmt(need / (share * tau)) + " m/s at --t-c " + fmt(sp.t_c) + why);
     }
   }
 
