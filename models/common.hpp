@@ -46,6 +46,13 @@ struct TangentialGeometry {
   double m_t = 0;  // tangential effective mass: 1/m_t = 1/m_eff + R1^2/I1 + R2^2/I2 (Eq. 20)
 };
 
+// What the viscoelastic normal force does where Eq. (10) turns tensile (the last 2 % of a
+// contact at e_n = 0.9): keep it (Eq. 22 relies on it), clamp it at zero with Eq. (22)'s
+// coefficients (LAMMPS's limit_damping; e_n then comes out higher: 0.90203 for 0.9), or clamp it
+// with coefficients recalibrated so that the clamped contact restitutes e_n over a force of
+// duration t_c (models/viscoelastic.hpp). The other laws are never tensile.
+enum class Tensile : int { keep = 0, clamp = 1, clamp_calibrated = 2 };
+
 // The calibration targets a user gives (Sec. III): restitution, contact duration, friction,
 // and the paper's alpha (Eq. 29) for its own model. Models take what they need.
 struct ContactSpec {
@@ -55,6 +62,7 @@ struct ContactSpec {
   double mu = 0.5;     // +inf: sticky contact, no Coulomb limit (the assumption of Sec. III)
   double alpha = 0.5;  // k(2b)/k(1), normal direction
   double alpha_t = std::numeric_limits<double>::quiet_NaN();  // tangential; NaN: same as alpha
+  Tensile tensile = Tensile::keep;  // viscoelastic only
 };
 
 // The state of a law that needs none (the viscoelastic force without its bookkeeping).

@@ -21,8 +21,31 @@ namespace dem {
 
 // Stiffness and damping per unit effective mass (k = kn m_eff, c = cn m_eff): one set of
 // parameters serves every pair, whatever its masses (Sec. III, Eq. 22).
+//
+// Clamped tensile force (Tensile::clamp, LAMMPS's limit_damping): phi_n = max(k xi + c xi', 0).
+// On xi = (v/w) e^(-g t) sin(w t) (g = c/2, w^2 = k - g^2 per unit mass) the force vanishes at
+// w t_f = pi - 2 atan(r), r = g/w, where xi' = -v e^(-g t_f) exactly (cos(2 theta) + r sin(2
+// theta) = 1, tan theta = r); the grains then fly apart force-free, so the clamped contact
+// restitutes
+//   e_clamp = exp(-r (pi - 2 atan r)) = e exp(2 r atan r)   (Eq. 22: r = -ln(e)/pi)
+// 0.90203 for e = 0.9, 0.5449 for 0.5, and its force lasts t_f = t_c (1 - 2 atan(r)/pi).
+// Tensile::clamp_calibrated solves r (pi - 2 atan r) = -ln e for r instead (increasing from 0
+// to 2, so e > exp(-2) = 0.1353 is required: a clamped dashpot cannot restitute less) and sets
+// w = (pi - 2 atan r)/t_c, g = r w: the clamped contact then restitutes e over a force lasting
+// t_c. The tangential coefficients are unchanged (their half period is t_c).
 struct ViscoelasticParams {
   double kn = 0, cn = 0, kt = 0, ct = 0, mu = 0;
+  bool clamp = false;  // no tensile normal force
+
+  // r with r (pi - 2 atan r) = L, 0 <= L < 2 (bisection: 60 halvings of [0, 1e8] reach round-off)
+  static double clamped_ratio(double L) {
+    double lo = 0, hi = 1e8;
+    for (int k = 0; k < 200 && hi - lo > 1e-16 * hi; ++k) {
+      const double r = 0.5 * (lo + hi);
+      (r * (pi - 2.0 * std::atan(r)) < L ? lo : hi) = r;
+    }
+    return 0.5 * (lo + hi);
+  }
 
   static ViscoelasticParams calibrate(const ContactSpec& s, bool tangential = true) {
     validate_common(s, tangential);
@@ -30,6 +53,14 @@ struct ViscoelasticParams {
     ViscoelasticParams p;
     p.kn = (pi * pi + ln_n * ln_n) / (s.t_c * s.t_c);
     p.cn = -2.0 * ln_n / s.t_c;
+    p.clamp = s.tensile != Tensile::keep;
+    if (s.tensile == Tensile::clamp_calibrated) {
+      require(s.e_n > std::exp(-2.0), "--e-n", s.e_n,
+              "e_n > exp(-2) = 0.135335 with --tensile clamp-calibrated (a clamped dashpot restitutes at least that)");
+      const double r = clamped_ratio(-ln_n), w = (pi - 2.0 * std::atan(r)) / s.t_c, g = r * w;
+      p.kn = w * w + g * g;
+      p.cn = 2.0 * g;
+    }
     p.kt = (pi * pi + ln_t * ln_t) / (s.t_c * s.t_c);
     p.ct = -2.0 * ln_t / s.t_c;
     p.mu = s.mu;
@@ -52,6 +83,7 @@ struct ViscoelasticT {
 
   struct NormalBook {
     double xi = 0, phi = 0;  // last sample, for the trapezoid of the ledger
+    double rate = 0;         // last xi' (the clamped force's release overlap)
     bool fresh = true;       // not evaluated yet
     bool unloading = false;
     int reversals = 0;
@@ -71,9 +103,11 @@ struct ViscoelasticT {
 
   DEM_HOT static double normal_force(const Params& p, NormalState& s, const NormalGeometry& g) {
     const double k = p.kn * g.m_eff, c = p.cn * g.m_eff;
-    const double phi = k * g.overlap + c * g.rate;
+    double phi = k * g.overlap + c * g.rate;
+    if (p.clamp) phi = std::max(phi, 0.0);
     if constexpr (Bookkeeping) {
-      if (s.fresh) s.phi = c * g.rate;  // first touch: the path starts at (0, c xi'), the dashpot's jump
+      s.rate = g.rate;
+      if (s.fresh) s.phi = p.clamp ? std::max(c * g.rate, 0.0) : c * g.rate;  // first touch: the path starts at (0, c xi'), the dashpot's jump
       s.fresh = false;
       const bool up = g.overlap > s.xi, down = g.overlap < s.xi;
       if ((up && s.unloading) || (down && !s.unloading)) { s.unloading = down; ++s.reversals; }
@@ -119,7 +153,14 @@ struct ViscoelasticT {
   }
 
   // Overlap at which the contact stops acting on the grains (Sec. III: when xi_n is back to 0).
-  static double release_overlap(const Params&, const NormalState&, double) { return 0.0; }
+  // Clamped: where k xi + c xi' = 0 on the way out, xi = -(c/k) xi' with the rate of the free
+  // flight that follows (the last one seen; the lean variant keeps none and says 0).
+  static double release_overlap(const Params& p, const NormalState& s, double) {
+    if constexpr (Bookkeeping) {
+      if (p.clamp && s.rate < 0) return -p.cn / p.kn * s.rate;
+    }
+    return 0.0;
+  }
 
   // Linear stability limit of our velocity Verlet on the damped oscillator xi'' + c xi' + k xi = 0
   // (per unit mass). The dashpot sees the predicted rate v_n + dt a_n (Simulator::predict_rates),

@@ -565,3 +565,58 @@ BOOST_AUTO_TEST_CASE(pair_tangential_restitution_is_second_order) {
     return collision::run<Walton>(config(h, ph, false, 35, 1e3)).e_t - ref;
   });
 }
+
+// The clamped tensile force (models/viscoelastic.hpp, --tensile): with Eq. (22)'s coefficients
+// the clamped contact restitutes e exp(2 r atan r), r = -ln(e)/pi (0.902026 for 0.9, 0.5449 for
+// 0.5), its force lasting t_c (1 - 2 atan(r)/pi); recalibrated (clamp-calibrated) it restitutes
+// e over a force of duration t_c. Worst over 8 event phases at t_c/dt = 400 with the event
+// policy (second order: the clamped force ends with a kink, not a jump), within 5e-5 (measured
+// 9e-6 at e = 0.9 .. 3.3e-5 at 0.2), while the clamp moves e_n by 2e-3 .. 0.12: the check is
+// not loose. Then e_t on a sticky wall impact (e_t = 0.5, 35 degrees, t_c/dt = 2000): the
+// tensile tail carries no friction, so a finite mu (1e3) gives 0.5135 (0.5145 at t_c/dt = 400:
+// first order, the spring is cut when the normal force changes sign) with the tensile force
+// kept or clamped uncalibrated, and 0.5 (within 1e-3) with clamp-calibrated, whose force ends
+// exactly at t_c; mu = inf keeps the spring acting in the force-free overlap after t_c and
+// gives 0.4835 there.
+BOOST_AUTO_TEST_CASE(clamped_tensile_force) {
+  auto run = [](double e, Tensile t, double mu, bool wall, int j, double n = 400) {
+    collision::Config c = config(1.0 / n, wall, wall ? 35 : 0, mu);
+    c.spec.e_n = e;
+    c.spec.e_t = 0.5;
+    c.spec.tensile = t;
+    c.dt = c.spec.t_c / (n + j / 8.0);
+    c.touch_phase = std::fmod(0.5 + 0.6180339887 * j, 1.0);
+    return collision::run<Viscoelastic, EventVerlet>(c);
+  };
+  for (double e : {0.9, 0.5, 0.2}) {
+    const double r = -std::log(e) / pi, clamped = e * std::exp(2 * r * std::atan(r));
+    double worst_clamp = 0, worst_cal = 0, worst_tc = 0, worst_tc_cal = 0;
+    for (int j = 0; j < 8; ++j) {
+      const auto a = run(e, Tensile::clamp, 0.5, false, j), b = run(e, Tensile::clamp_calibrated, 0.5, false, j);
+      worst_clamp = std::max(worst_clamp, std::abs(a.e_n - clamped));
+      worst_cal = std::max(worst_cal, std::abs(b.e_n - e));
+      worst_tc = std::max(worst_tc, std::abs(a.t_c / 1e-4 - (1 - 2 * std::atan(r) / pi)));
+      worst_tc_cal = std::max(worst_tc_cal, std::abs(b.t_c / 1e-4 - 1));
+    }
+    BOOST_TEST_MESSAGE("clamp e = " << e << ": e_n " << clamped << " (predicted), worst error " << worst_clamp
+                                    << "; recalibrated " << worst_cal << "; t_c " << worst_tc << ", " << worst_tc_cal);
+    BOOST_TEST_INFO("e = " << e);
+    BOOST_CHECK_GT(clamped - e, 2e-3);
+    BOOST_CHECK_LE(worst_clamp, 5e-5);
+    BOOST_CHECK_LE(worst_cal, 5e-5);
+    BOOST_CHECK_LE(worst_tc, 5e-5);
+    BOOST_CHECK_LE(worst_tc_cal, 5e-5);
+  }
+  BOOST_CHECK_CLOSE_FRACTION(0.9 * std::exp(2 * (-std::log(0.9) / pi) * std::atan(-std::log(0.9) / pi)), 0.90203, 1e-5);
+  const double inf = std::numeric_limits<double>::infinity();
+  BOOST_CHECK_CLOSE_FRACTION(run(0.9, Tensile::keep, 1e3, true, 0, 2000).e_t, 0.5135, 1e-3);
+  BOOST_CHECK_CLOSE_FRACTION(run(0.9, Tensile::clamp, 1e3, true, 0, 2000).e_t, 0.5135, 1e-3);
+  BOOST_CHECK_SMALL(run(0.9, Tensile::clamp_calibrated, 1e3, true, 0, 2000).e_t - 0.5, 1e-3);
+  BOOST_CHECK_SMALL(run(0.9, Tensile::keep, inf, true, 0, 2000).e_t - 0.5, 1e-4);
+  BOOST_CHECK_CLOSE_FRACTION(run(0.9, Tensile::clamp_calibrated, inf, true, 0, 2000).e_t, 0.4835, 1e-3);
+  // a clamped dashpot cannot restitute less than exp(-2)
+  ContactSpec s;
+  s.e_n = 0.13;
+  s.tensile = Tensile::clamp_calibrated;
+  BOOST_CHECK_THROW(Viscoelastic::Params::calibrate(s), ParameterError);
+}

@@ -10,7 +10,7 @@ int main(int argc, char** argv) {
   using namespace dem;
   return cli::run([&] {
     collision::Config cfg;
-    std::string out = "out/collision", integrator = "event";
+    std::string out = "out/collision", integrator = "event", tensile = "keep";
     int phases = 0;
     cli::po::options_description d("collision-" + std::string(SelectedModel::name) + " options");
     d.add_options()("help,h", "this help")
@@ -28,6 +28,10 @@ int main(int argc, char** argv) {
         ("phases", cli::po::value(&phases)->default_value(0),
          "also run K event phases (0: none): dt_j = t_c/(t_c/dt + j/K), first touch at the fraction "
          "frac(0.5 + 0.618 j) of a step, j = 0..K-1; summary key `phases` (cases/accuracy)")
+        ("tensile", cli::po::value(&tensile)->default_value(tensile),
+         "viscoelastic: keep (default: Eq. 10 as written, tensile at the end of a contact), clamp (no tensile "
+         "force, Eq. 22's coefficients, as LAMMPS's limit_damping: e_n = 0.90203 for 0.9) or clamp-calibrated "
+         "(no tensile force, recalibrated to e_n and t_c; e_n > 0.1353)")
         ("allow-large-dt", cli::po::bool_switch(&cfg.allow_large_dt),
          "run a --dt beyond the limit (a warning gives the factor): stability studies only")
         ("out", cli::po::value(&out)->default_value(out), "output folder");
@@ -38,6 +42,11 @@ int main(int argc, char** argv) {
     control.add_options(d);
     if (!control.parse(argc, argv, d)) return 0;
     cli::require_choice("--integrator", integrator, {"verlet", "event"});
+    cli::require_choice("--tensile", tensile, {"keep", "clamp", "clamp-calibrated"});
+    if (tensile != "keep" && std::string(SelectedModel::name) != "viscoelastic")
+      throw ParameterError("--tensile = " + tensile + " is out of range: allowed keep (" + SelectedModel::name +
+                           "'s normal force is never tensile)");
+    cfg.spec.tensile = tensile == "clamp" ? Tensile::clamp : tensile == "clamp-calibrated" ? Tensile::clamp_calibrated : Tensile::keep;
     require(phases >= 0 && phases <= 1024, "--phases", phases, "0 <= phases <= 1024");
     auto run_one = [&](const collision::Config& c, auto& hook) {
       return integrator == "event" ? collision::run<SelectedModel, EventVerlet>(c, hook)
@@ -70,6 +79,7 @@ int main(int argc, char** argv) {
                      {"dt", r.dt},
                      {"touch_phase", cfg.touch_phase},
                      {"integrator", integrator},
+                     {"tensile", tensile},
                      {"e_n", r.e_n},
                      {"e_t", r.e_t},
                      {"t_c", r.t_c},

@@ -29,7 +29,7 @@ int main(int argc, char** argv) {
   using namespace dem;
   return cli::run([&] {
     column::Config cfg;
-    std::string out = "out/column", record, integrator = "event";
+    std::string out = "out/column", record, integrator = "event", tensile = "keep";
     cli::po::options_description d("column-" + std::string(SelectedModel::name) + " options");
     d.add_options()("help,h", "this help")
         ("beads", cli::po::value(&cfg.beads)->default_value(cfg.beads), "number of beads n >= 1")
@@ -40,6 +40,10 @@ int main(int argc, char** argv) {
         ("dt", cli::po::value(&cfg.dt), "time step (s); default t_c/200")
         ("integrator", cli::po::value(&integrator)->default_value(integrator),
          "event (default: event-aware velocity Verlet, src/integrator.hpp) or verlet (plain velocity Verlet)")
+        ("tensile", cli::po::value(&tensile)->default_value(tensile),
+         "viscoelastic: keep (default: Eq. 10 as written, tensile at the end of a contact), clamp (no tensile "
+         "force, Eq. 22's coefficients, as LAMMPS's limit_damping: e_n = 0.90203 for 0.9) or clamp-calibrated "
+         "(no tensile force, recalibrated to e_n and t_c; e_n > 0.1353)")
         ("allow-large-dt", cli::po::bool_switch(&cfg.allow_large_dt),
          "run a --dt beyond the limit (a warning gives the factor): stability studies only")
         ("record", cli::po::value(&record), "contacts whose force-overlap path is written, e.g. 1,4,7,10")
@@ -51,6 +55,11 @@ int main(int argc, char** argv) {
     control.add_options(d);
     if (!control.parse(argc, argv, d)) return 0;
     cli::require_choice("--integrator", integrator, {"verlet", "event"});
+    cli::require_choice("--tensile", tensile, {"keep", "clamp", "clamp-calibrated"});
+    if (tensile != "keep" && std::string(SelectedModel::name) != "viscoelastic")
+      throw ParameterError("--tensile = " + tensile + " is out of range: allowed keep (" + SelectedModel::name +
+                           "'s normal force is never tensile)");
+    cfg.spec.tensile = tensile == "clamp" ? Tensile::clamp : tensile == "clamp-calibrated" ? Tensile::clamp_calibrated : Tensile::keep;
     if (!record.empty()) cfg.record = parse_list(record);
 
     VtkOutput vtk = cli::vtk_output(vtk_cfg, out);
@@ -80,6 +89,7 @@ int main(int argc, char** argv) {
                      {"beads", cfg.beads}, {"mass", cfg.mass}, {"radius", cfg.radius},
                      {"v0", cfg.v0}, {"gap", cfg.gap}, {"gap_ratio", ratio}, {"dt", r.dt},
                      {"integrator", integrator},
+                     {"tensile", tensile},
                      {"epsilon", r.epsilon}, {"ke_initial", r.ke_initial}, {"ke_final", r.ke_final},
                      {"energy_balance_error", r.energy_balance_error},
                      {"path_balance_error", r.path_balance_error},
