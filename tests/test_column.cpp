@@ -155,3 +155,33 @@ BOOST_AUTO_TEST_CASE(bad_column_input_is_refused) {
   c = config(0); c.spec.alpha = 0.9; refused(c, "--alpha");
   c = config(0); c.dt = 1e-3; refused(c, "--dt");
 }
+
+// The paper's model recomputes k(2a) at each unloading; the column reports the largest
+// k(2a)/k(1) and the smallest margin 2/(omega_2a dt) seen on 2a. Single contacts (l_i = 5e-4 m):
+// exactly the single-contact ratio b = (1 - 2 alpha + alpha e^2)/(e^2 - alpha) (1.306 at e = 0.9,
+// alpha = 0.5), which the time-step check resolves. After reloads the gross reading's knees
+// come closer to xi: measured up to 10.4 (l_i = 1e-6 m), 8 times the ratio the check assumes;
+// at the largest allowed step the margin stays above 1 for both readings at l_i = 0 .. 2e-5
+// (measured: 9.4 for the printed reading, its ratio 1.306 throughout; at least 3.9 for the gross
+// reading, ratio up to 7.5).
+BOOST_AUTO_TEST_CASE_TEMPLATE(k2a_ratio_is_reported, Model, Models) {
+  if constexpr (std::is_same_v<Model, Pournin> || std::is_same_v<Model, PourninGross>) {
+    const auto p = Model::Params::calibrate(config(0).spec, false);
+    const double b = Model::single_contact_k2a_ratio(p.alpha, p.e2n);
+    const auto single = column::run<Model>(config(5e-4));
+    BOOST_CHECK_CLOSE_FRACTION(single.largest_k2a_ratio, b, 1e-9);
+    BOOST_CHECK_CLOSE_FRACTION(single.smallest_k2a_margin, 2.0 / (std::sqrt(b * p.k1n) * single.dt), 1e-9);
+    for (double gap : {0.0, 1e-6, 2e-5}) {
+      column::Config c = config(gap);
+      c.dt = allowed_time_step(Model::critical_time_step(p, false, column::contacts_per_grain(c)));
+      const auto r = column::run<Model>(c);
+      BOOST_TEST_MESSAGE(Model::name << " gap " << gap << ": largest k2a/k1 " << r.largest_k2a_ratio << ", smallest margin " << r.smallest_k2a_margin);
+      BOOST_TEST_INFO(Model::name << " gap " << gap);
+      BOOST_CHECK_GE(r.largest_k2a_ratio, b * (1 - 1e-9));
+      BOOST_CHECK_GT(r.smallest_k2a_margin, 1.0);
+      BOOST_CHECK_EQUAL(r.samples_beyond_k2a_limit, 0);
+    }
+  } else {
+    BOOST_CHECK_EQUAL(column::run<Model>(config(5e-4)).largest_k2a_ratio, 0.0);
+  }
+}

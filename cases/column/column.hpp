@@ -67,6 +67,12 @@ struct Result {
   long steps = 0;
   double dt = 0;
   std::vector<ContactSummary> contacts;  // index 1 (plate) .. n (top)
+  // The paper's model recomputes k(2a) at each unloading (Eq. 26-27); near a knee at xi it is
+  // steep without bound. Over every sample on a 2a branch: the largest k(2a)/k(1), and the
+  // smallest margin 2/(omega_2a dt) (omega_2a^2 = k(2a)/m_eff; below 1 that branch alone is
+  // beyond velocity Verlet's limit), with the number of such samples. 0 for the other laws.
+  double largest_k2a_ratio = 0, smallest_k2a_margin = 0;
+  long samples_beyond_k2a_limit = 0;
   std::vector<PathPoint> paths;
 };
 
@@ -96,6 +102,12 @@ inline void validate(const Config& c) {
   require(c.gap >= 0 && std::isfinite(c.gap), "--gap", c.gap, "gap >= 0 (m)");
   for (int k : c.record)
     require(k >= 1 && k <= c.beads, "--record", k, "contact indices 1 .. beads");
+}
+
+// k(1) per unit effective mass of the paper's model (0 for the others).
+template <class P>
+double loading_slope(const P& p) {
+  if constexpr (requires { p.k1n; }) return p.k1n; else return 0.0;
 }
 
 // The largest number of simultaneous contacts of a bead (the scene's time-step bound).
@@ -167,6 +179,14 @@ Result run(const Config& cfg, Hook&& hook = {}) {
     t.overlap = c.overlap;
     t.net = net;
     if (recorded[k]) res.paths.push_back({k, sim.time, c.overlap, c.normal_force});
+    if constexpr (requires { c.normal.k2a; }) {
+      if (c.normal.branch == Branch::unloading && c.normal.k2a > 0) {
+        const double ratio = c.normal.k2a / (loading_slope(params) * c.m_eff), margin = 2.0 / (std::sqrt(c.normal.k2a / c.m_eff) * dt);
+        res.largest_k2a_ratio = std::max(res.largest_k2a_ratio, ratio);
+        res.smallest_k2a_margin = res.smallest_k2a_margin == 0 ? margin : std::min(res.smallest_k2a_margin, margin);
+        res.samples_beyond_k2a_limit += margin < 1;
+      }
+    }
   };
 
   res.ke_initial = sim.kinetic_energy();
@@ -174,6 +194,9 @@ Result run(const Config& cfg, Hook&& hook = {}) {
   cli::keep(hook, "contacts", res.contacts);
   cli::keep(hook, "paths", res.paths);
   cli::keep(hook, "track", track);
+  cli::keep(hook, "largest_k2a_ratio", res.largest_k2a_ratio);
+  cli::keep(hook, "smallest_k2a_margin", res.smallest_k2a_margin);
+  cli::keep(hook, "samples_beyond_k2a_limit", res.samples_beyond_k2a_limit);
   hook(sim);
   const double t_max = 2000.0 * cfg.spec.t_c + 50.0 * n * (l + 2 * R) / -cfg.v0;
   for (;;) {

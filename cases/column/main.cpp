@@ -94,6 +94,9 @@ int main(int argc, char** argv) {
                      {"energy_balance_error", r.energy_balance_error},
                      {"path_balance_error", r.path_balance_error},
                      {"end_time", r.end_time},
+                     {"largest_k2a_ratio", r.largest_k2a_ratio},
+                     {"smallest_k2a_margin", r.smallest_k2a_margin},
+                     {"samples_beyond_k2a_limit", r.samples_beyond_k2a_limit},
                      {"contacts", contacts}};
     cli::add_run_cost(j, r.steps, seconds, vtk);
     const auto dir = cli::output_dir(out);
