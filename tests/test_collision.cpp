@@ -222,7 +222,9 @@ BOOST_AUTO_TEST_CASE_TEMPLATE(coulomb_sliding_impulse, Model, HysteresisModels) 
 // target:
 //   Walton and the paper's model: at most 1.0 % (the elastic limit e = 1); we allow 1.2 %;
 //   viscoelastic: first order (its dashpot jumps, -ln(e)(1 + e) dt/t_c), 1.0 % at e_n = 1 and
-//   up to 9.8 % at e_n = 0.5; we allow 1.25 times what is measured, per e_n (the table).
+//   up to 9.8 % at e_n = 0.5; we allow 1.25 times what is measured, per e_n (the table; e_n =
+//   0.1, 0.3, 0.7 and e_t = 0.7 re-measured at 6.7, 8.2, 5.7 and 10.0 % once the limit became
+//   this scheme's, test_stability: the allowed step is smaller, but where the events fall moved).
 // The tangential guard likewise, on sticky wall impacts with e_t < e_n = 0.9, where the
 // tangential branch is the stiffer one: Walton within 0.9 % (allowed 1.2 %), viscoelastic up to
 // 17 % (table); the paper's model against its derived e_t (pournin_tangential_restitution) at
@@ -249,7 +251,7 @@ using ThreeModels = std::tuple<Viscoelastic, Walton, Pournin>;
 BOOST_AUTO_TEST_CASE_TEMPLATE(allowed_step_error, Model, ThreeModels) {
   const bool visco = std::is_same_v<Model, Viscoelastic>;
   const std::vector<std::pair<double, double>> normal_bound{  // viscoelastic: e_n, relative error
-      {0.1, 0.055}, {0.3, 0.045}, {0.5, 0.123}, {0.7, 0.051}, {0.9, 0.023}, {1.0, 0.0124}};
+      {0.1, 0.084}, {0.3, 0.103}, {0.5, 0.123}, {0.7, 0.071}, {0.9, 0.023}, {1.0, 0.0124}};
   for (const auto& [e, visco_bound] : normal_bound)
     for (double a_frac : {0.1, 0.5, 1.0}) {
       if (!std::is_same_v<Model, Pournin> && a_frac != 0.5) continue;
@@ -274,7 +276,7 @@ BOOST_AUTO_TEST_CASE_TEMPLATE(allowed_step_error, Model, ThreeModels) {
     BOOST_TEST_MESSAGE("pournin e_t = 0.3, alpha_t = 0.08: e_t error " << err << " (predicted " << predicted << ")");
     BOOST_CHECK_LE(err, 0.0025);
   } else {
-    const std::vector<std::pair<double, double>> tangential_bound{{0.1, 0.214}, {0.3, 0.155}, {0.5, 0.164}, {0.7, 0.052}};
+    const std::vector<std::pair<double, double>> tangential_bound{{0.1, 0.214}, {0.3, 0.155}, {0.5, 0.164}, {0.7, 0.125}};
     for (const auto& [e_t, visco_bound] : tangential_bound) {
       collision::Config c = config(1.0, true, 35, visco ? inf : 1e3);
       c.spec.e_t = e_t;
