@@ -26,6 +26,7 @@
 #include <cmath>
 #include <map>
 #include <stdexcept>
+#include <string>
 #include <vector>
 
 #include "../../models/common.hpp"
@@ -66,6 +67,12 @@ struct Result {
   long steps = 0;
   double dt = 0;
   std::vector<ContactSummary> contacts;  // index 1 (plate) .. n (top)
+  // The paper's model recomputes k(2a) at each unloading (Eq. 26-27); near a knee at xi it is
+  // steep without bound. Over every sample on a 2a branch: the largest k(2a)/k(1), and the
+  // smallest margin 2/(omega_2a dt) (omega_2a^2 = k(2a)/m_eff; below 1 that branch alone is
+  // beyond velocity Verlet's limit), with the number of such samples. 0 for the other laws.
+  double largest_k2a_ratio = 0, smallest_k2a_margin = 0;
+  long samples_beyond_k2a_limit = 0;
   std::vector<PathPoint> paths;
 };
 
@@ -97,6 +104,15 @@ inline void validate(const Config& c) {
     require(k >= 1 && k <= c.beads, "--record", k, "contact indices 1 .. beads");
 }
 
+// k(1) per unit effective mass of the paper's model (0 for the others).
+template <class P>
+double loading_slope(const P& p) {
+  if constexpr (requires { p.k1n; }) return p.k1n; else return 0.0;
+}
+
+// The largest number of simultaneous contacts of a bead (the scene's time-step bound).
+inline int contacts_per_grain(const Config& c) { return c.beads > 1 ? 2 : 1; }
+
 // Set up the stack; `hook(sim)` is called after every step (output, observers).
 // Integrator: VelocityVerlet (default) or EventVerlet (src/integrator.hpp).
 template <class Model, class Integrator = VelocityVerlet, class Hook = NoHook>
@@ -104,7 +120,20 @@ Result run(const Config& cfg, Hook&& hook = {}) {
   validate(cfg);
   const typename Model::Params params = Model::Params::calibrate(cfg.spec, false);
   const double dt = cfg.dt == 0.0 ? cfg.spec.t_c / 200.0 : cfg.dt;
-  check_time_step(dt, Model::critical_time_step(params, false), cfg.allow_large_dt);
+  // A bead touches the one below and the one above (the lowest, the plate): up to 2 contacts,
+  // so the chain's modes reach sqrt(2) times a single contact's frequency (src/integrator.hpp).
+  check_time_step(dt, Model::critical_time_step(params, false, contacts_per_grain(cfg)), cfg.allow_large_dt, contacts_per_grain(cfg));
+  // Round-off: the overlaps, ~|v0| t_c/pi, against 2^16 ulps of the top bead's height.
+  {
+    const double X = cfg.beads * (2 * cfg.radius + cfg.gap) + cfg.gap, need = resolved_overlap(X), tau = cfg.spec.t_c / pi;
+    if (!(-cfg.v0 * tau >= need)) {
+      const std::string why = " (overlaps ~|v0| t_c/pi = " + fmt(-cfg.v0 * tau) + " m must span 2^16 ulps of the coordinates, ~" + fmt(X) +
+                              " m: " + fmt(need) + " m; below that rounding sets the restitution)";
+      if (!(0.1 * tau >= need))
+        require(false, "--t-c", cfg.spec.t_c, "t_c >= " + fmt(pi * need / -cfg.v0) + " s at --v0 " + fmt(cfg.v0) + why);
+      require(false, "--v0", cfg.v0, "v0 <= " + fmt(-need / tau) + " m/s at --t-c " + fmt(cfg.spec.t_c) + why);
+    }
+  }
 
   ColumnSimulator<Model, Integrator> sim(params, dt);
   const double R = cfg.radius, l = cfg.gap;
@@ -150,6 +179,14 @@ Result run(const Config& cfg, Hook&& hook = {}) {
     t.overlap = c.overlap;
     t.net = net;
     if (recorded[k]) res.paths.push_back({k, sim.time, c.overlap, c.normal_force});
+    if constexpr (requires { c.normal.k2a; }) {
+      if (c.normal.branch == Branch::unloading && c.normal.k2a > 0) {
+        const double ratio = c.normal.k2a / (loading_slope(params) * c.m_eff), margin = 2.0 / (std::sqrt(c.normal.k2a / c.m_eff) * dt);
+        res.largest_k2a_ratio = std::max(res.largest_k2a_ratio, ratio);
+        res.smallest_k2a_margin = res.smallest_k2a_margin == 0 ? margin : std::min(res.smallest_k2a_margin, margin);
+        res.samples_beyond_k2a_limit += margin < 1;
+      }
+    }
   };
 
   res.ke_initial = sim.kinetic_energy();
@@ -157,6 +194,9 @@ Result run(const Config& cfg, Hook&& hook = {}) {
   cli::keep(hook, "contacts", res.contacts);
   cli::keep(hook, "paths", res.paths);
   cli::keep(hook, "track", track);
+  cli::keep(hook, "largest_k2a_ratio", res.largest_k2a_ratio);
+  cli::keep(hook, "smallest_k2a_margin", res.smallest_k2a_margin);
+  cli::keep(hook, "samples_beyond_k2a_limit", res.samples_beyond_k2a_limit);
   hook(sim);
   const double t_max = 2000.0 * cfg.spec.t_c + 50.0 * n * (l + 2 * R) / -cfg.v0;
   for (;;) {

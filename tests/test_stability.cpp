@@ -1,0 +1,231 @@
+// Stability on stiff and extreme cases (issue 8): each model's critical step and the scene bound
+// (src/integrator.hpp) against the measured onset of energy growth, and the round-off refusals.
+#define BOOST_TEST_MODULE stability
+#include <boost/test/unit_test.hpp>
+
+#include <iostream>
+
+#include "cases/collision/collision.hpp"
+#include "cases/column/column.hpp"
+#include "models/pournin.hpp"
+#include "models/pournin_gross.hpp"
+#include "models/viscoelastic.hpp"
+#include "models/walton.hpp"
+
+using namespace dem;
+
+namespace {
+
+// A bead resting on a plane under gravity, released at rest from 1.5 times its equilibrium
+// overlap: a contact that never opens, so the step's linear stability, not the switching on
+// and off, decides. Viscoelastic: the damped oscillator about mg/k. Walton: it unloads along
+// its elastic line (k2 = k1/e^2, the stiffest branch) and oscillates on it between 0.5 and
+// 1.5 mg. The paper's model: down along 2a (the single-contact slope that critical_time_step
+// uses), up along k1, a new 2a at each reversal.
+struct Bead : SceneTraits {
+  static constexpr bool rotation = false;
+  static constexpr bool tangential = false;
+  static constexpr bool gravity = true;
+  static constexpr bool walls = true;
+  using Neighbours = NoPairs;
+};
+
+// What a step does to the bead, over `steps` steps: the largest |force - mg| in units of its
+// initial 0.5 mg (a stable step keeps Walton's bead on its elastic line: at most 1), and the
+// largest kinetic energy over the last quarter over that of the first quarter (a stable step
+// lets the dashpot damp the oscillation out: 1e-18 after 4000 steps at e = 0.9; geometric
+// growth, or no decay at all, beyond the limit, where a period-2 mode takes over).
+struct Growth {
+  double force = 0, energy = 0;
+};
+template <class Model>
+Growth bead_growth(const ContactSpec& spec, double dt, long steps) {
+  const auto p = Model::Params::calibrate(spec, false);
+  Simulator<Model, Bead> sim(p, dt);
+  const double m = 0.01, R = 0.005, g = 9.81;
+  sim.gravity = Vec3(0, 0, -g);
+  sim.walls.push_back(Wall{Vec3::Zero(), Vec3::UnitZ(), 3 * R});
+  // the first slope the bead sees: k (viscoelastic) or k(1) (loading, Walton and the paper's)
+  double k1 = 0;
+  if constexpr (requires { p.kn; }) k1 = p.kn * m; else k1 = p.k1n * m;
+  sim.particles.add(Vec3(0, 0, R - 1.5 * m * g / k1), R, m);
+  double early = 0, late = 0;
+  Growth r;
+  for (long k = 0; k < steps; ++k) {
+    sim.step();
+    const double ke = sim.kinetic_energy();
+    if (!std::isfinite(ke)) return {1e300, 1e300};
+    const auto& cs = sim.wall_contacts();
+    r.force = std::max(r.force, std::abs((cs.empty() ? 0.0 : cs[0].normal_force) - m * g) / (0.5 * m * g));
+    if (k < steps / 4) early = std::max(early, ke);
+    if (k >= steps - steps / 4) late = std::max(late, ke);
+  }
+  r.energy = late / early;
+  return r;
+}
+
+}  // namespace
+
+// Each model's critical_time_step against the measured onset on a persistent contact, e = 0.9,
+// 0.5, 0.1 (the paper's model at alpha = e^2/2), at 0.97 and 1.03 of the formula's step:
+//  - viscoelastic: below, the oscillation is damped out (kinetic energy ratio 1e-19 .. 1e-21
+//    measured); above, it no longer decays (ratio ~1). The classic central-difference limit
+//    (2/omega)(sqrt(1 + z^2) - z), which the code used before, is 23 % (e = 0.5) to 56 %
+//    (e = 0.1) beyond this scheme's and fails here;
+//  - Walton: below, the bead stays on its elastic line (the stiffest branch, k1/e^2); above, it
+//    leaves it (onset measured at 1.01 for all three e);
+//  - the paper's model: its formula uses the single-contact 2a slope; the bead unloads on a new,
+//    softer 2a at each reversal and reloads at k(1), so no growth appears below the formula
+//    (energy ratio <= 1) and the onset lies above it (1.13 at e = 0.9; none up to 2x at e = 0.5
+//    and 0.1, where the bead sinks onto the soft 2b): conservative there.
+using Models = std::tuple<Viscoelastic, Walton, Pournin, PourninGross>;
+BOOST_AUTO_TEST_CASE_TEMPLATE(critical_step_against_measured_onset, Model, Models) {
+  for (double e : {0.9, 0.5, 0.1}) {
+    ContactSpec spec{e, e, 1e-4, 0.5, 0.5 * e * e};
+    const auto p = Model::Params::calibrate(spec, false);
+    const double crit = Model::critical_time_step(p, false);
+    const Growth below = bead_growth<Model>(spec, 0.97 * crit, 4000), above = bead_growth<Model>(spec, 1.03 * crit, 4000);
+    BOOST_TEST_MESSAGE(Model::name << " e = " << e << ": at 0.97 x critical force " << below.force << " energy " << below.energy
+                                   << "; at 1.03 force " << above.force << " energy " << above.energy);
+    BOOST_TEST_INFO(Model::name << " e = " << e);
+    if constexpr (std::is_same_v<Model, Viscoelastic>) {
+      BOOST_CHECK_LT(below.energy, 1e-12);
+      BOOST_CHECK_GT(above.energy, 0.1);
+    } else if constexpr (std::is_same_v<Model, Walton>) {
+      BOOST_CHECK_LE(below.force, 1.0 + 1e-6);
+      BOOST_CHECK_GT(above.force, 1.05);
+    } else {
+      BOOST_CHECK_LE(below.energy, 1.0 + 1e-3);
+      BOOST_CHECK_LE(above.energy, 1.0 + 1e-3);
+    }
+  }
+}
+
+namespace {
+
+// Wall | light grain (at rest, touching) | heavy grain falling on it, or heavy | light | heavy
+// closing in: the light grain has two contacts, each with m_eff -> m_light, so its own mode
+// reaches omega^2 = 2 kappa as the mass ratio grows, the scene bound with 2 contacts per grain.
+// Elastic (e = 1): the run returns KE(end)/KE(start), 1 when the step is stable.
+struct Squeeze : SceneTraits {
+  static constexpr bool rotation = false;
+  static constexpr bool tangential = false;
+  static constexpr bool walls = true;
+  using Neighbours = AllPairs;
+};
+
+template <class Model>
+double squeeze_energy_ratio(const ContactSpec& spec, double ratio, bool wall, double dt) {
+  const auto p = Model::Params::calibrate(spec, false);
+  Simulator<Model, Squeeze> sim(p, dt);
+  // speed: a largest overlap of about 1 % of R whatever the ratio (the heavy grain's energy
+  // goes into the two springs in series, stiffness kappa m / 2)
+  const double R = 0.005, m = 1e-3, M = ratio * m, v = 0.01 * R * (pi / spec.t_c) / std::sqrt(2 * (1 + ratio));
+  if (wall) {
+    sim.walls.push_back(Wall{Vec3::Zero(), Vec3::UnitZ(), 4 * R});
+    sim.particles.add(Vec3(0, 0, R), R, m);
+    sim.particles.add(Vec3(0, 0, 3 * R), R, M, Vec3(0, 0, -v));
+  } else {
+    sim.particles.add(Vec3(0, 0, -2 * R), R, M, Vec3(0, 0, 0.5 * v));  // not symmetric: the light grain's mode is excited
+    sim.particles.add(Vec3(0, 0, 0), R, m);
+    sim.particles.add(Vec3(0, 0, 2 * R), R, M, Vec3(0, 0, -v));
+  }
+  const double ke0 = sim.kinetic_energy();
+  // until every grain moves apart and no contact is left (or 2000 single contact durations)
+  for (long k = 0; k < static_cast<long>(2e4 * spec.t_c / dt); ++k) {
+    sim.step();
+    const double ke = sim.kinetic_energy();
+    if (!std::isfinite(ke) || ke > 1e3 * ke0) return 1e3;
+    if (sim.pair_contacts().empty() && sim.wall_contacts().empty() && k > 10) {
+      const auto& V = sim.particles.v;
+      const bool apart = wall ? (V[0].z() >= 0 && V[1].z() > V[0].z()) : (V[0].z() < V[1].z() && V[1].z() < V[2].z());
+      if (apart) return ke / ke0;
+    }
+  }
+  return sim.kinetic_energy() / ke0;
+}
+
+}  // namespace
+
+// The scene bound (src/integrator.hpp): omega_max^2 <= (largest number of contacts of a grain)
+// x kappa, here 2. Elastic squeezes (energy must come out unchanged), mass ratios 1 .. 1e6, steps
+// f times the bound's critical step. Measured (KE out / KE in):
+//  - at the allowed step (f = 0.15): within 1.002 (wall) and 1.005 (heavy-light-heavy) at ratio
+//    1, 1.0001 from ratio 100 on; up to f = 0.95: within 1.01 from ratio 100 on, while equal
+//    masses gain up to 43 % from contacts switching on and off (the single collision's effect,
+//    tests/test_collision.cpp), not from instability;
+//  - at f = sqrt 2, the single-contact limit the check used before: the wall squeeze gains a
+//    factor 1000 or goes through (RunFailure) from ratio 100 on, heavy-light-heavy from 1e4 on.
+BOOST_AUTO_TEST_CASE(scene_bound_mass_ratios) {
+  const ContactSpec spec{1.0, 1.0, 1e-4, 0.5, 1.0};
+  const auto p = Viscoelastic::Params::calibrate(spec, false);
+  const double crit = Viscoelastic::critical_time_step(p, false, 2);
+  BOOST_CHECK_CLOSE_FRACTION(crit * std::sqrt(2.0), Viscoelastic::critical_time_step(p, false), 1e-12);
+  for (bool wall : {true, false})
+    for (double ratio : {1.0, 1e2, 1e4, 1e6}) {
+      auto gain = [&](double f) {
+        try { return squeeze_energy_ratio<Viscoelastic>(spec, ratio, wall, f * crit); } catch (const RunFailure&) { return 1e3; }
+      };
+      BOOST_TEST_INFO((wall ? "wall" : "heavy-light-heavy") << ", mass ratio " << ratio);
+      BOOST_CHECK_LE(gain(0.15), wall ? 1.003 : 1.006);
+      if (ratio >= 1e2)
+        for (double f : {0.5, 0.8, 0.95}) {
+          BOOST_TEST_INFO("f = " << f);
+          BOOST_CHECK_LE(gain(f), 1.015);
+        }
+      if (ratio >= (wall ? 1e2 : 1e4)) BOOST_CHECK_GE(gain(std::sqrt(2.0)), 100.0);
+    }
+}
+
+// The 1000-bead column at l_i = 0 (cases/column), elastic, over a fixed window: its beads do
+// not come apart within minutes of run time (e = 0.9: 4.8e6 steps, 24 s simulated, still one
+// block), so the test follows the mechanical energy KE + sum of the contacts' stored energy
+// over 6000 steps (about two passes of the compression wave up the column at the bound) and
+// returns its largest value over its initial one.
+template <class Integrator>
+double column_energy_growth(double f, long steps) {
+  column::Config c;
+  c.beads = 1000;
+  c.spec = ContactSpec{1.0, 1.0, 1e-4, 0.5, 1.0};
+  const auto p = Viscoelastic::Params::calibrate(c.spec, false);
+  column::ColumnSimulator<Viscoelastic, Integrator> sim(p, f * Viscoelastic::critical_time_step(p, false, 2));
+  const double R = c.radius;
+  sim.walls.push_back(Wall{Vec3::Zero(), Vec3::UnitZ(), 4 * R});
+  for (int k = 0; k < c.beads; ++k) sim.particles.add(Vec3(0, 0, R + k * 2 * R), R, c.mass, Vec3(0, 0, c.v0));
+  const double e0 = sim.kinetic_energy();
+  double worst = 1;
+  for (long k = 0; k < steps; ++k) {
+    sim.step();
+    double e = sim.kinetic_energy();
+    for (const auto& x : sim.pair_contacts()) e += x.normal.ledger.stored;
+    for (const auto& x : sim.wall_contacts()) e += x.normal.ledger.stored;
+    if (!std::isfinite(e)) return 1e300;
+    worst = std::max(worst, e / e0);
+    if (worst > 1e6) return worst;
+  }
+  return worst;
+}
+
+// Measured (largest energy / initial over the window, f = dt / the bound's critical step, 2
+// contacts per bead): 1.00001 at the allowed step f = 0.15, 1.0002 at 0.5, 1.0026 at 0.99;
+// beyond it the chain's shortest mode blows up at once: beads go through each other at step 313
+// (f = 1.01), 65 (1.05), 18 (1.1), 10 (sqrt 2, the single-contact limit the check used before).
+// The linear onset is the bound to 1 %. Between 0.8 and 0.95 the run fails too, but late (after
+// 3000 - 4700 steps, 1200 - 1700 t_c): contacts that open and close behind the wave gain energy
+// at each closing (tests/test_collision.cpp, large_steps_gain_energy_at_collisions), which
+// compounds over the column; the 0.15 of the allowed step is far from it.
+BOOST_AUTO_TEST_CASE(scene_bound_column_of_1000) {
+  auto growth = [](double f, long steps) {
+    try { return column_energy_growth<VelocityVerlet>(f, steps); } catch (const RunFailure&) { return 1e300; }
+  };
+  BOOST_CHECK_LE(growth(0.15, 6000), 1.0 + 1e-4);
+  BOOST_CHECK_LE(growth(0.5, 6000), 1.0 + 1e-3);
+  BOOST_CHECK_LE(growth(0.99, 6000), 1.0 + 1e-2);
+  for (double f : {1.01, 1.05, std::sqrt(2.0)}) {
+    BOOST_TEST_INFO("f = " << f);
+    BOOST_CHECK_GE(growth(f, 400), 1e6);
+  }
+  // and the event-aware policy (the cases' default) has the same limit
+  BOOST_CHECK_LE(column_energy_growth<EventVerlet>(0.5, 6000), 1.0 + 1e-3);
+  BOOST_CHECK_GE(growth(1.05, 400), 1e6);
+}
