@@ -295,7 +295,8 @@ def main():
         column_refs = [4000.0, 8000.0]
         fit_lo, fit_hi = 50, 800
     out = os.path.abspath(a.out)
-    tmp = os.path.join(out, "runs")
+    tmp = os.path.join(out, "runs")  # the study's own scratch: cleared, since the cases refuse
+    shutil.rmtree(tmp, ignore_errors=True)  # to write over earlier results (a rerun would fail)
     os.makedirs(tmp, exist_ok=True)
     started = time.time()
     load0 = os.getloadavg()
