@@ -44,9 +44,11 @@
 #include <omp.h>
 #endif
 
+// How many slots ahead the slot loop prefetches each partner's grain data (README, "Prefetch").
 #ifndef DEM_PREFETCH
 #define DEM_PREFETCH 16
 #endif
+
 namespace dem {
 
 // body(k) for k in [0, n), over the OpenMP threads in contiguous blocks when n is large enough
