@@ -61,6 +61,14 @@ inline void require_choice(const std::string& option, const std::string& value,
   }
   throw ParameterError(option + " = " + value + " is out of range: allowed " + list);
 }
+// --tensile keep | clamp | clamp-calibrated; only the viscoelastic force can be tensile.
+inline Tensile tensile_choice(const std::string& value, const std::string& model) {
+  require_choice("--tensile", value, {"keep", "clamp", "clamp-calibrated"});
+  if (value != "keep" && model != "viscoelastic")
+    throw ParameterError("--tensile = " + value + " is out of range: allowed keep (" + model +
+                         "'s normal force is never tensile)");
+  return value == "clamp" ? Tensile::clamp : value == "clamp-calibrated" ? Tensile::clamp_calibrated : Tensile::keep;
+}
 // The output hook for a validated --vtk-every (files appear only once the run starts).
 inline VtkOutput vtk_output(const VtkConfig& v, const std::string& out) {
   require(v.every >= 0, "--vtk-every", double(v.every), "vtk_every >= 0 (steps; 0 = off)");

@@ -42,11 +42,7 @@ int main(int argc, char** argv) {
     control.add_options(d);
     if (!control.parse(argc, argv, d)) return 0;
     cli::require_choice("--integrator", integrator, {"verlet", "event"});
-    cli::require_choice("--tensile", tensile, {"keep", "clamp", "clamp-calibrated"});
-    if (tensile != "keep" && std::string(SelectedModel::name) != "viscoelastic")
-      throw ParameterError("--tensile = " + tensile + " is out of range: allowed keep (" + SelectedModel::name +
-                           "'s normal force is never tensile)");
-    cfg.spec.tensile = tensile == "clamp" ? Tensile::clamp : tensile == "clamp-calibrated" ? Tensile::clamp_calibrated : Tensile::keep;
+    cfg.spec.tensile = cli::tensile_choice(tensile, SelectedModel::name);
     require(phases >= 0 && phases <= 1024, "--phases", phases, "0 <= phases <= 1024");
     auto run_one = [&](const collision::Config& c, auto& hook) {
       return integrator == "event" ? collision::run<SelectedModel, EventVerlet>(c, hook)

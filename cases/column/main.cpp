@@ -55,11 +55,7 @@ int main(int argc, char** argv) {
     control.add_options(d);
     if (!control.parse(argc, argv, d)) return 0;
     cli::require_choice("--integrator", integrator, {"verlet", "event"});
-    cli::require_choice("--tensile", tensile, {"keep", "clamp", "clamp-calibrated"});
-    if (tensile != "keep" && std::string(SelectedModel::name) != "viscoelastic")
-      throw ParameterError("--tensile = " + tensile + " is out of range: allowed keep (" + SelectedModel::name +
-                           "'s normal force is never tensile)");
-    cfg.spec.tensile = tensile == "clamp" ? Tensile::clamp : tensile == "clamp-calibrated" ? Tensile::clamp_calibrated : Tensile::keep;
+    cfg.spec.tensile = cli::tensile_choice(tensile, SelectedModel::name);
     if (!record.empty()) cfg.record = parse_list(record);
 
     VtkOutput vtk = cli::vtk_output(vtk_cfg, out);
