@@ -50,6 +50,7 @@
 #include <algorithm>
 #include <array>
 #include <cmath>
+#include <limits>
 #include <type_traits>
 
 #include "common.hpp"
@@ -82,6 +83,7 @@ template <class Reference, bool Bookkeeping = true>
 struct PourninPath {
   struct Coeffs {
     double k1, k2b, e2;  // loading slope, final elastic slope (N/m), restitution squared
+    double k2a_max = std::numeric_limits<double>::infinity();  // the 2a slope's cap (N/m), below
   };
   struct Path {
     double xi = 0;           // last overlap of the path
@@ -96,6 +98,7 @@ struct PourninPath {
     double phi = 0;  // last force of the path (the lean state recomputes it: force_at(xi))
     int reversals = 0;
     int clamped_chord = 0, clamped_drop = 0;  // unloadings whose knee left [0, xi]
+    int capped = 0;                           // unloadings whose 2a slope was capped
     Ledger ledger;
   };
   using State = std::conditional_t<Bookkeeping, Book, Path>;
@@ -116,13 +119,24 @@ struct PourninPath {
 
   struct Unloading {
     double fr, k2a, xx;
-    int chord, drop;
+    int chord, drop, capped = 0;
   };
 
   // Eqs. (26)-(27) from the point (xi, phi), aiming to give back T. A knee within round-off of
   // xi (alpha = e^2 puts it there exactly) is taken as a drop to 2b, one within round-off of 0
   // as the chord, so the 2a slope stays finite.
-  static Unloading plan(const Coeffs& c, double xi, double phi, double T) {
+  // The cap (README, "The paper's k(2a)"): the 2a slope grows without bound as the knee nears
+  // xi, and a slope the time step cannot follow would make the contact unstable. Above
+  // c.k2a_max the line keeps its start (xi, phi) and takes the capped slope down to 2b: its knee
+  // (k_max xi - phi)/(k_max - k2b) lies lower, so the unloading gives back more than T (less
+  // is dissipated; the gross reading's R carries the excess like a drop's). That area must not
+  // exceed E, what the contact holds now (after reloads it can: the chord's phi xi / 2 may be
+  // more than E); then the contact drops to 2b instead, which gives back k2b xi^2 / 2 <= E and
+  // asks no stiffness of the step (a jump). The scenes set the cap from their step
+  // (src/integrator.hpp, cap_unloading_slope); at their allowed steps it lies 36x above the
+  // single contact's slope, and no run of ours at an allowed step has reached it.
+  static Unloading plan(const Coeffs& c, double xi, double phi, double T,
+                        double E = std::numeric_limits<double>::infinity()) {
     if (xi <= 0.0) return {0.0, c.k2b, 0.0, 0, 0};
     const double den = phi - c.k2b * xi;  // >= 0: the path never goes below 2b
     const double num = phi * xi - 2.0 * T;
@@ -130,7 +144,15 @@ struct PourninPath {
     const double eps = 1e-12 * xi;
     if (xx >= xi - eps) return {c.k2b * xi, c.k2b, xi, 0, xx > xi + eps ? 1 : 0};  // drop to 2b
     if (xx <= eps) return {phi, phi / xi, 0.0, xx < -eps ? 1 : 0, 0};            // chord to 0
-    return {phi, (phi - c.k2b * xx) / (xi - xx), xx, 0, 0};
+    const double k2a = (phi - c.k2b * xx) / (xi - xx);
+    // Never below k1: a step that cannot follow the loading slope is beyond any cap's help.
+    if (const double cap = std::max(c.k2a_max, c.k1); k2a > cap) {
+      const double xc = std::max((cap * xi - phi) / (cap - c.k2b), 0.0);  // 0: the chord
+      if (0.5 * (phi * xi + xc * (c.k2b * xi - phi)) > E) return {c.k2b * xi, c.k2b, xi, 0, 0, 1};
+      if (xc <= eps) return {phi, phi / xi, 0.0, 0, 0, 1};  // even the chord is steeper than the cap
+      return {phi, cap, xc, 0, 0, 1};
+    }
+    return {phi, k2a, xx, 0, 0};
   }
 
   static double force_at(const Coeffs& c, const State& s, double x) {
@@ -158,7 +180,8 @@ struct PourninPath {
 
   static void begin_unloading(const Coeffs& c, State& s) {
     const double phi = last_force(c, s);
-    const Unloading u = plan(c, s.xi, phi, Reference::target(close_branch(c, s), c.e2));
+    const PathEnergies q = close_branch(c, s);
+    const Unloading u = plan(c, s.xi, phi, Reference::target(q, c.e2), q.E);
     s.unloading = true;
     s.xr = s.xi;
     s.fr = u.fr;
@@ -167,6 +190,7 @@ struct PourninPath {
     if constexpr (Bookkeeping) {
       s.clamped_chord += u.chord;
       s.clamped_drop += u.drop;
+      s.capped += u.capped;
     }
   }
 
@@ -247,6 +271,7 @@ using PourninGrossLaw = PourninPath<GrossReference>;
 struct PourninParams {
   double k1n = 0, k1t = 0;  // Eq. (28) per unit effective mass, t(1) = t_c / 2
   double alpha = 0, alpha_t = 0, e2n = 0, e2t = 0, mu = 0;
+  double k2a_cap = std::numeric_limits<double>::infinity();  // largest 2a slope / k1 (scenes set it)
 
   static PourninParams calibrate(const ContactSpec& s, bool tangential = true) {
     validate_common(s, tangential);
@@ -282,7 +307,7 @@ struct PourninModel {
   using TangentialState = typename Law::State;
 
   static typename Law::Coeffs normal_coeffs(const Params& p, double m_eff) {
-    return {p.k1n * m_eff, p.alpha * p.k1n * m_eff, p.e2n};
+    return {p.k1n * m_eff, p.alpha * p.k1n * m_eff, p.e2n, p.k2a_cap * p.k1n * m_eff};
   }
 
   DEM_HOT static double normal_force(const Params& p, NormalState& s, const NormalGeometry& g) {
@@ -291,7 +316,7 @@ struct PourninModel {
 
   DEM_HOT static Vec3 tangential_force(const Params& p, TangentialState& s, TangentialGeometry& g,
                                double normal_force) {
-    return ScalarTangential<Law>::force({p.k1t * g.m_t, p.alpha_t * p.k1t * g.m_t, p.e2t},
+    return ScalarTangential<Law>::force({p.k1t * g.m_t, p.alpha_t * p.k1t * g.m_t, p.e2t, p.k2a_cap * p.k1t * g.m_t},
                                                s, g, coulomb_limit(p.mu, normal_force));
   }
 
@@ -308,6 +333,7 @@ struct PourninModel {
     }
     out("knee_overlap", s.unloading ? s.xx : 0.0, false);
     if constexpr (Bookkeeping) out("clamped_unloadings", s.clamped_chord + s.clamped_drop, true);
+    if constexpr (Bookkeeping) out("capped_unloadings", s.capped, true);
   }
   template <class Out> static void output_tangential(const TangentialState& s, Out&& out) {
     out("tangential_branch", static_cast<int>(s.branch), true);

@@ -15,11 +15,13 @@
 #include <filesystem>
 #include <fstream>
 #include <iomanip>
+#include <limits>
 #include <sstream>
 #include <stdexcept>
 #include <string>
 #include <vector>
 
+#include "integrator.hpp"
 #include "particles.hpp"
 
 namespace dem {
@@ -35,6 +37,17 @@ struct Bed {
   Box box;
   std::vector<BedGrain> grains;
 };
+
+// The load bound of a bed before a run (src/integrator.hpp, scene_load_bound): its radii and
+// masses, plus the walls a grain can touch at once.
+inline double bed_load_bound(const Bed& bed, int walls) {
+  double r0 = std::numeric_limits<double>::max(), r1 = 0, m0 = r0, m1 = 0;
+  for (const BedGrain& g : bed.grains) {
+    r0 = std::min(r0, 0.5 * g.diameter); r1 = std::max(r1, 0.5 * g.diameter);
+    m0 = std::min(m0, g.mass()); m1 = std::max(m1, g.mass());
+  }
+  return bed.grains.empty() ? walls : scene_load_bound(r0, r1, m0, m1, walls);
+}
 
 inline Bed read_bed(const std::filesystem::path& file) {
   std::ifstream in(file);

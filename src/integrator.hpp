@@ -7,6 +7,7 @@
 
 #include <algorithm>
 #include <cstdint>
+#include <limits>
 #include <string>
 
 #include "../models/common.hpp"
@@ -42,6 +43,75 @@ inline double allowed_time_step(double critical) { return resolved_fraction * cr
 // bead below and the one above, the lowest one the plate); 12 bounds equal spheres in 3D (the
 // kissing number), more with walls or polydispersity.
 //
+// The 3D scenes do not know n in advance, so they measure it: Gershgorin's bound on the rows of
+// A, with the actual masses. A contact of grains i and j (k_c = kappa m_eff) adds to row i
+//   k_c/m_i + k_c/sqrt(m_i m_j) = kappa (m_j + sqrt(m_i m_j))/(m_i + m_j) = kappa share(m_i/m_j),
+// share(rho) = (1 + sqrt rho)/(1 + rho): 1 for equal grains, at most 1.207 (at rho = 0.172,
+// i lighter), -> 0 for a heavy grain (a projectile with hundreds of light neighbours loads its
+// row little); a wall contact adds 1. A grain's load is the sum over its contacts, and
+// omega_max^2 <= kappa max over grains of the load (Simulator::contact_load). The scenes then
+// require dt <= scene_fraction * critical_time_step(p, tangential, load): half the linear limit
+// of the bound, because the 1000-bead column (n = 2 reached by every bead) failed at 0.8 - 0.95
+// of it after 3000 steps from contacts that reopen and close again (README, "Stability"). This
+// is a check on stability, next to the single contact's resolution (omega dt <= 0.3, checked
+// before the run): in a dense bed the load is 6 - 14 and the bound rarely binds at t_c/50.
+inline constexpr double scene_fraction = 0.5;
+inline double load_share(double m_i, double m_j) {
+  return m_i + m_j > 0 ? (m_j + std::sqrt(m_i * m_j)) / (m_i + m_j) : 1.0;
+}
+// The most contacts a sphere of radius r_max can have with spheres of radius >= r_min that do
+// not overlap each other: each neighbour, shrunk to r_min along its contact normal, hides a cap
+// of half-angle asin(r_min/(r_max + r_min)) of the directions, and the caps do not overlap
+// (area 2 pi (1 - cos) each of 4 pi): 14 for equal spheres (the kissing number is 12). Before a
+// run, where contacts are not known yet (the LAMMPS adapter), this times the largest share of
+// the masses present, plus the walls a grain can touch, bounds the load.
+inline int contacts_bound(double r_min, double r_max) {
+  const double s = r_min / (r_min + r_max);
+  return static_cast<int>(std::floor(2.0 / (1.0 - std::sqrt(1.0 - s * s)) + 1e-9));
+}
+inline double largest_share(double m_min, double m_max) {  // over mass ratios in [m_min/m_max, m_max/m_min]
+  const double rho_min = m_max > 0 ? m_min / m_max : 1.0, rho_star = 3.0 - 2.0 * std::sqrt(2.0);
+  const double rho = std::max(rho_min, std::min(1.0, rho_star));
+  return (1.0 + std::sqrt(rho)) / (1.0 + rho);
+}
+// The load bound before a run: neighbours of the radii present, times the largest share of the
+// masses present, plus the walls a grain can touch at once.
+inline double scene_load_bound(double r_min, double r_max, double m_min, double m_max, int walls) {
+  return contacts_bound(r_min, r_max) * largest_share(m_min, m_max) + walls;
+}
+// The paper's model (models/pournin.hpp, plan): its 2a slope, which grows without bound as an
+// unloading's knee nears xi, is capped at the slope whose scene mode (`contacts` of them on a
+// grain) the step takes at omega sqrt(contacts) dt = 2 cap_fraction, 0.9 of the linear limit:
+// a guard against the instability itself, not a margin (a capped unloading gives back more than
+// its target: a cap at half the limit moved the column's epsilon by 4 % at 4x the allowed step,
+// this one by 0.15 %). At a scene's allowed step the cap is (cap_fraction/0.15)^2 = 36 times
+// the single-contact slope the check resolves; other models have no such parameter.
+inline constexpr double cap_fraction = 0.9;
+template <class P>
+void cap_unloading_slope(P& p, double dt, double contacts) {
+  if constexpr (requires { p.k2a_cap; p.k1n; p.k1t; }) {
+    const double k_max = (2 * cap_fraction / dt) * (2 * cap_fraction / dt) / contacts;  // per unit m_eff
+    p.k2a_cap = k_max / std::max(p.k1n, p.k1t);
+  }
+}
+
+// Before the run: dt against the bound of a load (ParameterError naming --dt).
+inline void check_scene_time_step(double dt, double critical_at_load, double load, const std::string& load_from) {
+  require(dt <= scene_fraction * critical_at_load, "--dt", dt,
+          "dt <= " + fmt(scene_fraction * critical_at_load) + " s, half the stability limit of the scene's stiffest mode (a grain load of " +
+              fmt(load) + " contacts, " + load_from + ")");
+}
+
+// What a 3D case reports of the bound over its run (plain data: restart files carry it).
+struct SceneStability {
+  double largest_load = 0, smallest_margin = std::numeric_limits<double>::infinity();  // allowed_dt/dt
+  template <class Bound>
+  void add(const Bound& b, double dt) {
+    largest_load = std::max(largest_load, b.load);
+    smallest_margin = std::min(smallest_margin, b.allowed_dt / dt);
+  }
+};
+
 // allow_large (the cases' --allow-large-dt, for stability studies): a step beyond the limit
 // runs, with a one-line warning on stderr giving the factor; dt must still be finite and > 0.
 inline void check_time_step(double dt, double critical, bool allow_large = false, int contacts = 1) {

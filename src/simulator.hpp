@@ -258,6 +258,46 @@ class Simulator {
   void require_finite() const {
     if (!finite()) fail(nonfinite_diagnosis());
   }
+  // The scene's stiffest mode (integrator.hpp, "Scenes"): the largest grain load (Gershgorin
+  // row sum, in units of one contact's omega^2) over the contacts open now, and the time step
+  // that bound allows. One pass over the slots, on demand (the cases look every ~100 steps).
+  struct SceneBound { double load = 0, allowed_dt = std::numeric_limits<double>::infinity(); std::uint32_t grain = 0; };
+  SceneBound scene_bound() const {
+    const Particles& p = particles;
+    const std::size_t n = p.size();
+    std::vector<double> load(n, 0.0);
+    const Table& P = pairs_;
+    for (std::size_t i = 0; i + 1 < P.rows.row.size() && i < n; ++i)
+      for (std::uint32_t e = P.rows.row[i]; e < P.rows.row[i + 1]; ++e)
+        if (P.on[e]) {
+          const std::uint32_t j = P.rows.other[e];
+          load[i] += load_share(p.m[i], p.m[j]);
+          load[j] += load_share(p.m[j], p.m[i]);
+        }
+    // A wall law of its own: its contacts weigh by its omega^2 relative to the grains' law.
+    const double c1 = Model::critical_time_step(params, tangential), cw = Model::critical_time_step(wall_params, tangential);
+    const double wall_weight = (c1 / cw) * (c1 / cw);
+    const Table& W = walls_;
+    for (std::size_t i = 0; i + 1 < W.rows.row.size() && i < n; ++i)
+      for (std::uint32_t e = W.rows.row[i]; e < W.rows.row[i + 1]; ++e)
+        if (W.on[e]) load[i] += wall_weight;
+    SceneBound b;
+    for (std::size_t i = 0; i < n; ++i)
+      if (load[i] > b.load) { b.load = load[i]; b.grain = p.id[i]; }
+    if (b.load > 0) b.allowed_dt = scene_fraction * Model::critical_time_step(params, tangential, b.load);
+    return b;
+  }
+  // Stops the run (RunFailure, with the case's last frame) when dt exceeds what the bound
+  // allows; returns the bound for the case's report.
+  SceneBound require_stable_scene() const {
+    const SceneBound b = scene_bound();
+    if (dt > b.allowed_dt)
+      fail("at step " + std::to_string(steps) + ", t = " + fmt(time) + " s grain " + std::to_string(b.grain) +
+           " carries a contact load of " + fmt(b.load) + " (README, Stability): --dt = " + fmt(dt) +
+           " s is above the " + fmt(b.allowed_dt) + " s that half the stability limit of its stiffest mode allows "
+           "(a shorter --dt, or a longer --t-c)");
+    return b;
+  }
 
   // --- robust runs (issue 10): failure hook, diagnosis, restart state ----------------------
   // Called just before a failure is thrown, with the simulator still alive (a case's hook

@@ -173,6 +173,75 @@ BOOST_AUTO_TEST_CASE(pournin_single_cycle_returns_e2_E) {
     }
 }
 
+// The 2a cap (models/pournin.hpp, plan): a single contact loaded to xi, unloaded with the cap
+// kappa k1 below its own 2a slope k1 (1 - 2 alpha + alpha e^2)/(e^2 - alpha) (1.306 k1 at
+// e = 0.9, alpha = e^2/2). The line keeps (xi, phi) and the capped slope down to 2b, so its knee
+// is xi (kappa - 1)/(kappa - alpha) and it gives back
+//   e_c^2 E = (1 - (1 - alpha)(kappa - 1)/(kappa - alpha)) E,
+// more than e^2 E (which the same formula gives at kappa = the uncapped slope). Both readings
+// are the same law on one loading. A cap above the slope changes nothing (bitwise); one below
+// k1 acts as k1 (the chord: everything given back).
+BOOST_AUTO_TEST_CASE(pournin_cap_of_the_2a_slope) {
+  const double e2 = 0.81, alpha = 0.405, k1 = 1e5, xi = 1e-4;
+  const double own = (1 - 2 * alpha + alpha * e2) / (e2 - alpha);
+  for (double kappa_set : {0.5, 1.05, 1.2, own * 1.0001, 11.0}) {
+    const double kappa = std::max(kappa_set, 1.0);
+    BOOST_TEST_INFO("kappa " << kappa);
+    const PourninLaw::Coeffs c{k1, alpha * k1, e2, kappa_set * k1}, free{k1, alpha * k1, e2};
+    PourninLaw::State s{}, f{};
+    for (int k = 1; k <= 100; ++k) { PourninLaw::advance(c, s, xi * k / 100); PourninLaw::advance(free, f, xi * k / 100); }
+    const double E = s.E;
+    for (int k = 99; k >= 0; --k) { PourninLaw::advance(c, s, xi * k / 100); PourninLaw::advance(free, f, xi * k / 100); }
+    const bool binds = kappa < own;
+    BOOST_CHECK_EQUAL(s.capped, binds ? 1 : 0);
+    BOOST_CHECK_CLOSE_FRACTION(s.k2a, binds ? kappa * k1 : own * k1, 1e-12);
+    const double ec2 = binds ? 1 - (1 - alpha) * (kappa - 1) / (kappa - alpha) : e2;
+    BOOST_CHECK_CLOSE_FRACTION(s.ledger.work_returned, ec2 * E, 1e-12);
+    if (binds) BOOST_CHECK_GT(s.ledger.work_returned, 1.001 * e2 * E);
+    else BOOST_CHECK_EQUAL(s.ledger.work_returned, f.ledger.work_returned);
+  }
+  // the formula at the uncapped slope is e^2: the derivation's check
+  BOOST_CHECK_CLOSE_FRACTION(1 - (1 - alpha) * (own - 1) / (own - alpha), e2, 1e-12);
+}
+
+// The cap never makes energy: after reloads the capped line's area can exceed what the contact
+// holds (the chord's phi xi / 2 > E), and the law drops to 2b instead. Random walks of the
+// overlap (reversals at random, both readings, caps from 0.5 k1 to 4 k1), checked at every step:
+// E = W - R >= 0 (the contact never gave back more than it was given) and at the end, back at
+// 0, work returned <= work in. Without the E test in plan() E goes negative within the walks.
+template <class Law>
+void walk_with_cap(double kappa, unsigned seed, int& capped, double& worst) {
+  const double k1 = 1e5, e2 = 0.81, alpha = 0.405;
+  const typename Law::Coeffs c{k1, alpha * k1, e2, kappa * k1};
+  typename Law::State s{};
+  std::mt19937 rng(seed);
+  std::uniform_real_distribution<double> u(0.0, 1.0);
+  double x = 0, v = 1e-7;
+  for (int k = 0; k < 4000; ++k) {
+    if (u(rng) < 0.08) v = -v * (0.3 + 1.4 * u(rng));  // a reversal, a new speed
+    x = std::max(0.0, std::min(x + v, 2e-4));
+    if (x == 0.0 || x == 2e-4) v = -v;
+    Law::advance(c, s, x);
+    worst = std::min(worst, s.E / (0.5 * k1 * 4e-8));
+  }
+  for (double y = x; y > 0; y -= 1e-7) Law::advance(c, s, std::max(y - 1e-7, 0.0));
+  BOOST_CHECK_LE(s.ledger.work_returned, s.ledger.work_in * (1 + 1e-12));
+  capped += s.capped;
+}
+BOOST_AUTO_TEST_CASE(pournin_cap_never_makes_energy) {
+  for (double kappa : {0.5, 1.0, 1.5, 4.0}) {
+    int capped = 0;
+    double worst = 0;
+    for (unsigned seed = 1; seed <= 20; ++seed) {
+      walk_with_cap<PourninLaw>(kappa, seed, capped, worst);
+      walk_with_cap<PourninGrossLaw>(kappa, seed, capped, worst);
+    }
+    BOOST_TEST_INFO("kappa " << kappa);
+    BOOST_CHECK_GT(capped, 5);  // the cap is exercised (6 .. hundreds of times)
+    BOOST_CHECK_GE(worst, -1e-12);
+  }
+}
+
 // The bound on alpha, on the law's own numbers: load a contact to xi, take phi and E from its
 // state, and plan the unloading (Eqs. 26-27). At or below e^2 the knee is where the README derives
 // it, xi (1 - e^2)/(1 - alpha), and the 2a slope is k1 (1 - 2 alpha + alpha e^2)/(e^2 - alpha), no

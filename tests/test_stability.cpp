@@ -4,6 +4,7 @@
 #include <boost/test/unit_test.hpp>
 
 #include <iostream>
+#include <memory>
 
 #include "cases/collision/collision.hpp"
 #include "cases/column/column.hpp"
@@ -228,4 +229,87 @@ BOOST_AUTO_TEST_CASE(scene_bound_column_of_1000) {
   // and the event-aware policy (the cases' default) has the same limit
   BOOST_CHECK_LE(column_energy_growth<EventVerlet>(0.5, 6000), 1.0 + 1e-3);
   BOOST_CHECK_GE(growth(1.05, 400), 1e6);
+}
+
+// The 3D scenes' bound (Simulator::scene_bound, src/integrator.hpp): the largest grain load,
+// Gershgorin's row sum of M^-1/2 K M^-1/2 in units of one contact's omega^2. Analytic values:
+// a grain among 12 equal neighbours (the FCC shell, each overlapping by 1e-4 R) carries 12; a
+// wall contact adds 1; a grain lighter than its partner by rho carries
+// share(rho) = (1 + sqrt rho)/(1 + rho) (largest 1.2071 at rho = 3 - 2 sqrt 2), the heavy one
+// share(1/rho). The centre is the last grain added, so its contacts sit in the other grains'
+// rows: a load booked on the row's grain only would leave it at 0. And the check: at a step
+// between the scene's allowed step (half the limit at load 12) and the single contact's
+// (omega dt <= 0.3) the run stops with RunFailure naming the load; just below, it runs.
+struct Cluster : SceneTraits {
+  static constexpr bool walls = true;
+};
+BOOST_AUTO_TEST_CASE(scene_load_of_a_cluster) {
+  const ContactSpec spec{0.9, 0.9, 1e-4, 0.5, 1.0};
+  const auto p = Viscoelastic::Params::calibrate(spec, true);
+  const double R = 0.005, m = 0.01, d = 2 * R * (1 - 0.5e-4);
+  auto cluster = [&](double dt) {
+    auto sim = std::make_unique<Simulator<Viscoelastic, Cluster>>(p, dt);
+    for (int a = -1; a <= 1; ++a)
+      for (int b = -1; b <= 1; ++b)
+        for (int c = -1; c <= 1; ++c)
+          if (std::abs(a) + std::abs(b) + std::abs(c) == 2)  // the 12 FCC neighbours at distance d
+            sim->particles.add(Vec3(a, b, c) * (d / std::sqrt(2.0)), R, m);
+    sim->particles.add(Vec3::Zero(), R, m);
+    sim->step();
+    return sim;
+  };
+  const double single = allowed_time_step(Viscoelastic::critical_time_step(p, true));
+  const double scene12 = scene_fraction * Viscoelastic::critical_time_step(p, true, 12);
+  BOOST_REQUIRE_LT(scene12, 0.95 * single);  // a window where only the scene check refuses
+  {
+    const auto sim = cluster(0.9 * scene12);
+    const auto b = sim->scene_bound();
+    BOOST_CHECK_CLOSE_FRACTION(b.load, 12.0, 1e-12);
+    BOOST_CHECK_EQUAL(b.grain, 12u);
+    BOOST_CHECK_CLOSE_FRACTION(b.allowed_dt, scene12, 1e-12);
+    BOOST_CHECK_NO_THROW(sim->require_stable_scene());
+  }
+  {
+    const auto sim = cluster(0.5 * (scene12 + single));
+    BOOST_CHECK_EXCEPTION(sim->require_stable_scene(), RunFailure, [](const RunFailure& e) {
+      return std::string(e.what()).find("contact load of 12 ") != std::string::npos &&
+             std::string(e.what()).find("--dt") != std::string::npos;
+    });
+  }
+  // Unequal masses and a wall: a light grain (mass rho m) on a heavy one resting on a wall.
+  const double rho = 3 - 2 * std::sqrt(2.0);
+  Simulator<Viscoelastic, Cluster> sim(p, 0.5 * scene12);
+  sim.walls.push_back(Wall{Vec3::Zero(), Vec3::UnitZ(), 10 * R});
+  sim.particles.add(Vec3(0, 0, R * (1 - 1e-4)), R, m);
+  sim.particles.add(Vec3(0, 0, R * (3 - 3e-4)), R, rho * m);
+  sim.step();
+  const auto b = sim.scene_bound();
+  const double light = (1 + std::sqrt(rho)) / (1 + rho), heavy = (1 + std::sqrt(1 / rho)) / (1 + 1 / rho) + 1;
+  BOOST_CHECK_CLOSE_FRACTION(light, 1.20710678, 1e-8);
+  BOOST_CHECK_CLOSE_FRACTION(b.load, std::max(light, heavy), 1e-12);
+  BOOST_CHECK_EQUAL(b.grain, heavy > light ? 0u : 1u);
+  // Before a run (the LAMMPS adapter): at most 14 equal neighbours (cap area: 2/(1 - cos 30
+  // degrees) = 14.9; 12 is the kissing number), more around a larger grain; the largest share.
+  BOOST_CHECK_EQUAL(contacts_bound(R, R), 14);
+  BOOST_CHECK_EQUAL(contacts_bound(R, 3 * R), 62);  // 2/(1 - sqrt(1 - 1/16)) = 62.98
+  BOOST_CHECK_CLOSE_FRACTION(largest_share(m, m), 1.0, 1e-12);
+  BOOST_CHECK_CLOSE_FRACTION(largest_share(0.01 * m, m), light, 1e-12);
+  BOOST_CHECK_CLOSE_FRACTION(largest_share(0.5 * m, m), (1 + std::sqrt(0.5)) / 1.5, 1e-12);
+}
+
+// The column's beads each touch two others (the lowest the plate): the measured load is the
+// n = 2 the column's check takes (and whose limit the 1000-bead column meets to 1 %, above).
+BOOST_AUTO_TEST_CASE(scene_load_of_the_column) {
+  column::Config c;
+  c.beads = 10;
+  c.spec = ContactSpec{0.9, 1.0, 1e-4, 0.5, 1.0};
+  const auto p = Viscoelastic::Params::calibrate(c.spec, false);
+  column::ColumnSimulator<Viscoelastic> sim(p, 1e-6);
+  const double R = c.radius;
+  sim.walls.push_back(Wall{Vec3::Zero(), Vec3::UnitZ(), 4 * R});
+  for (int k = 0; k < c.beads; ++k) sim.particles.add(Vec3(0, 0, R * (1 - 1e-4) + k * 2 * R * (1 - 1e-4)), R, c.mass);
+  sim.step();
+  const auto b = sim.scene_bound();
+  BOOST_CHECK_CLOSE_FRACTION(b.load, 2.0, 1e-12);
+  BOOST_CHECK_CLOSE_FRACTION(b.allowed_dt, scene_fraction * Viscoelastic::critical_time_step(p, false, 2), 1e-12);
 }

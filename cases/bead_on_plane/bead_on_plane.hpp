@@ -77,9 +77,10 @@ inline void validate(const Config& c) {
 template <class Model, class Hook = NoHook>
 Result run(const Config& cfg, Hook&& hook = {}) {
   validate(cfg);
-  const typename Model::Params params = Model::Params::calibrate(cfg.spec, false);
+  typename Model::Params params = Model::Params::calibrate(cfg.spec, false);
   const double dt = cfg.dt == 0.0 ? cfg.spec.t_c / 200.0 : cfg.dt;
   check_time_step(dt, Model::critical_time_step(params, false));
+  cap_unloading_slope(params, dt, 1);
 
   Simulator<Model, Scene> sim(params, dt);
   sim.gravity = Vec3(0, 0, -cfg.g);

@@ -82,6 +82,7 @@ struct Result {
   double bytes_per_grain = 0, bytes_per_slot = 0;
   double kinetic_energy_start = 0, kinetic_energy_end = 0;
   double max_overlap = 0;         // over the contacts at the end, in m
+  SceneStability stability;       // the scene's time-step bound, after the warm-up and at the end
 };
 
 template <class Model, class Sim>
@@ -111,6 +112,8 @@ Result run(const Config& cfg, Progress&& progress, Hook&& hook = {}) {
 
   Simulator<Model, Scene, Integrator> sim(params, cfg.dt);
   sim.wall_params = wall_params;
+  cap_unloading_slope(sim.params, cfg.dt, bed_load_bound(bed, 1));
+  cap_unloading_slope(sim.wall_params, cfg.dt, bed_load_bound(bed, 1));
   sim.box = bed.box;
   sim.skin = cfg.skin;
   sim.resort_every = cfg.resort_every;
@@ -124,6 +127,7 @@ Result run(const Config& cfg, Progress&& progress, Hook&& hook = {}) {
   hook(sim);
   for (long s = 0; s < cfg.warmup; ++s) { sim.step(); progress(sim.steps, sim.time); hook(sim); }
   sim.require_finite();
+  if (sim.steps > 0) r.stability.add(sim.require_stable_scene(), cfg.dt);
   r.kinetic_energy_start = sim.kinetic_energy();
   const long builds0 = sim.neighbour_builds();
   const auto t0 = std::chrono::steady_clock::now();
@@ -140,6 +144,7 @@ Result run(const Config& cfg, Progress&& progress, Hook&& hook = {}) {
   r.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   r.cpu_seconds = double(std::clock() - c0) / CLOCKS_PER_SEC;
   sim.require_finite();
+  r.stability.add(sim.require_stable_scene(), cfg.dt);
   hook(sim);
   r.steps = cfg.steps;
   r.builds = sim.neighbour_builds() - builds0;

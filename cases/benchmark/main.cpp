@@ -54,7 +54,9 @@ int main(int argc, char** argv) {
                      {"bytes_per_contact_slot", r.bytes_per_slot},
                      {"kinetic_energy_start", r.kinetic_energy_start},
                      {"kinetic_energy_end", r.kinetic_energy_end},
-                     {"max_overlap", r.max_overlap}};
+                     {"max_overlap", r.max_overlap},
+                     {"largest_contact_load", r.stability.largest_load},
+                     {"smallest_scene_margin", r.stability.smallest_margin}};
     const auto dir = cli::output_dir(out);
     cli::write_json(dir / "summary.json", j);
     std::cout << j.dump() << "\n";

@@ -77,7 +77,7 @@ inline double flight_time(const Vec3& r, const Vec3& v, double D, double s) {
 template <class Model, class Integrator = VelocityVerlet, class Hook = NoHook>
 Result run(const Config& cfg, Hook&& hook = {}) {
   const ContactSpec& sp = cfg.spec;
-  const typename Model::Params params = Model::Params::calibrate(sp);
+  typename Model::Params params = Model::Params::calibrate(sp);
   const double dt = cfg.dt == 0.0 ? sp.t_c / 200.0 : cfg.dt;
   require(cfg.speed > 0 && std::isfinite(cfg.speed), "--speed", cfg.speed, "speed > 0 (m/s)");
   require(cfg.angle_deg >= 0 && cfg.angle_deg < 90, "--angle", cfg.angle_deg,
@@ -88,6 +88,7 @@ Result run(const Config& cfg, Hook&& hook = {}) {
   require(cfg.touch_phase >= 0 && cfg.touch_phase < 1, "--touch-phase", cfg.touch_phase,
           "0 <= touch_phase < 1 (fraction of a step)");
   check_time_step(dt, Model::critical_time_step(params, true), cfg.allow_large_dt);
+  cap_unloading_slope(params, dt, 1);
   // Round-off: an overlap scale ~V t_c/pi, V the fastest grain (speed/2 for a pair, in the
   // centre-of-mass frame), against 2^16 ulps of the largest coordinate (3 R for a pair: grain 2
   // at 2 R; 2 R at a wall): the robust runs' criterion (src/run_control.hpp), checked here

@@ -52,7 +52,7 @@ struct ContactSummary {
   int index = 0;
   double work_in = 0, work_returned = 0, dissipated = 0, net_at_last_unloading = 0;
   double dissipated_discrete = 0;  // the integrator's account
-  int reversals = 0, episodes = 0, clamped_chord = 0, clamped_drop = 0;
+  int reversals = 0, episodes = 0, clamped_chord = 0, clamped_drop = 0, capped = 0;
 };
 
 struct PathPoint {
@@ -118,11 +118,12 @@ inline int contacts_per_grain(const Config& c) { return c.beads > 1 ? 2 : 1; }
 template <class Model, class Integrator = VelocityVerlet, class Hook = NoHook>
 Result run(const Config& cfg, Hook&& hook = {}) {
   validate(cfg);
-  const typename Model::Params params = Model::Params::calibrate(cfg.spec, false);
+  typename Model::Params params = Model::Params::calibrate(cfg.spec, false);
   const double dt = cfg.dt == 0.0 ? cfg.spec.t_c / 200.0 : cfg.dt;
   // A bead touches the one below and the one above (the lowest, the plate): up to 2 contacts,
   // so the chain's modes reach sqrt(2) times a single contact's frequency (src/integrator.hpp).
   check_time_step(dt, Model::critical_time_step(params, false, contacts_per_grain(cfg)), cfg.allow_large_dt, contacts_per_grain(cfg));
+  cap_unloading_slope(params, dt, contacts_per_grain(cfg));
   // Round-off: the overlaps, ~|v0| t_c/pi, against 2^16 ulps of the top bead's height.
   {
     const double X = cfg.beads * (2 * cfg.radius + cfg.gap) + cfg.gap, need = resolved_overlap(X), tau = cfg.spec.t_c / pi;
@@ -167,6 +168,7 @@ Result run(const Config& cfg, Hook&& hook = {}) {
     if constexpr (requires { c.normal.clamped_chord; }) {
       s.clamped_chord += c.normal.clamped_chord;
       s.clamped_drop += c.normal.clamped_drop;
+      s.capped += c.normal.capped;
     }
     track[k - 1] = Track{};
   };

@@ -78,7 +78,8 @@ int main(int argc, char** argv) {
                           {"episodes", c.episodes},
                           {"clamped_unloadings", c.clamped_chord + c.clamped_drop},
                           {"clamped_chord", c.clamped_chord},
-                          {"clamped_drop", c.clamped_drop}});
+                          {"clamped_drop", c.clamped_drop},
+                          {"capped_unloadings", c.capped}});
     const double ratio = cfg.gap / (-cfg.v0 * cfg.spec.t_c);
     nlohmann::json j{{"model", SelectedModel::name}, {"case", "column"},
                      {"parameters", cli::spec_json(cfg.spec, false)},

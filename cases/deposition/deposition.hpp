@@ -59,6 +59,7 @@ struct Result {
   double packing_fraction = 0, bulk_from = 0, bulk_to = 0, surface = 0;
   double coordination = 0, coordination_bulk = 0, no_contact_fraction = 0;
   double max_overlap_ratio = 0, static_overlap_ratio = 0;
+  SceneStability stability;  // the scene's time-step bound, looked at every 100 steps
   std::size_t grains_kept = 0, outside_box = 0, pair_contacts = 0, wall_contacts = 0;
   Bed bed;
   std::vector<std::pair<double, double>> ke_history;  // (t, KE)
@@ -94,9 +95,13 @@ inline double slab_volume(double z, double R, double a, double b) {
 template <class Model, bool Periodic, class Hook, class Progress>
 Result run(const Config& cfg, Hook&& hook, Progress&& progress) {
   validate(cfg);
-  const auto params = Model::Params::calibrate(cfg.spec);
+  auto params = Model::Params::calibrate(cfg.spec);
   const double dt = cfg.dt == 0.0 ? cfg.spec.t_c / 50.0 : cfg.dt;
   check_time_step(dt, Model::critical_time_step(params, true));
+  {  // the paper's 2a cap, from the load the radii and walls allow (src/integrator.hpp)
+    const double r0 = cfg.radius * (1 - cfg.spread), r1 = cfg.radius * (1 + cfg.spread);
+    cap_unloading_slope(params, dt, scene_load_bound(r0, r1, r0 * r0 * r0, r1 * r1 * r1, Periodic ? 1 : 3));
+  }
   const double d = 2 * cfg.radius, W = cfg.width > 0 ? cfg.width : 25 * d;
   const double R_max = cfg.radius * (1 + cfg.spread), a = 1.2 * 2 * R_max;
   const int per_row = static_cast<int>(std::floor(W / a));
@@ -134,6 +139,7 @@ Result run(const Config& cfg, Hook&& hook, Progress&& progress) {
   const double top = sim.particles.x.back().z();
   const double fall = std::sqrt(2 * top / cfg.g);  // before this no criterion is looked at
   cli::keep(hook, "ke_history", res.ke_history);  // for restarts (run_control.hpp)
+  cli::keep(hook, "stability", res.stability);
   hook(sim);
   for (;;) {
     sim.step();
@@ -142,6 +148,7 @@ Result run(const Config& cfg, Hook&& hook, Progress&& progress) {
     double ke = 0;
     if (look) {
       sim.require_finite();
+      res.stability.add(sim.require_stable_scene(), dt);
       ke = sim.kinetic_energy();
       res.ke_history.emplace_back(sim.time, ke);
     }

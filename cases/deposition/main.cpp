@@ -64,6 +64,8 @@ int main(int argc, char** argv) {
                      {"pair_contacts", r.pair_contacts},
                      {"wall_contacts", r.wall_contacts},
                      {"max_overlap_over_radius", r.max_overlap_ratio},
+                     {"largest_contact_load", r.stability.largest_load},
+                     {"smallest_scene_margin", r.stability.smallest_margin},
                      {"static_overlap_over_radius", r.static_overlap_ratio},
                      {"outside_box", r.outside_box},
                      {"neighbour_builds", r.builds}};

@@ -69,6 +69,7 @@ struct Result {
   double energy_balance_error = 0;  // relative to the impact energy
   std::size_t max_projectile_contacts = 0;
   double max_overlap_ratio = 0;
+  SceneStability stability;
   long steps = 0;
   std::vector<Sample> samples;
 };
@@ -113,6 +114,7 @@ struct Running {
   double t0 = 0, ke0 = 0, pe0 = 0, stored0 = 0, z_start = 0, slow_since = -1;
   double path_dissipated = 0, max_depth = 0;
   std::size_t max_projectile_contacts = 0;
+  SceneStability stability;  // the scene's time-step bound, looked at every 64 / 500 steps
 };
 
 template <class Model, class Hook, class Progress>
@@ -120,9 +122,10 @@ Result run(const Config& cfg, Hook&& hook, Progress&& progress) {
   validate(cfg);
   const Bed bed = replicate(read_bed(cfg.bed), cfg.replicate, cfg.replicate);
   require(!bed.grains.empty(), "--bed", 0.0, "a bed with at least one grain");
-  const auto params = Model::Params::calibrate(cfg.spec);
+  auto params = Model::Params::calibrate(cfg.spec);
   const double dt = cfg.dt == 0.0 ? cfg.spec.t_c / 50.0 : cfg.dt;
   check_time_step(dt, Model::critical_time_step(params, true));
+  cap_unloading_slope(params, dt, bed_load_bound(bed, 1));  // the projectile is heavier: a small share
 
   ImpactSimulator<Model> sim(params, dt);
   sim.box = bed.box;
@@ -211,7 +214,10 @@ Result run(const Config& cfg, Hook&& hook, Progress&& progress) {
     if (!relaxing()) { drop_the_projectile(); break; }
     sim.step();
     progress(sim.steps, sim.time);
-    if ((sim.steps & 63) == 0) sim.require_finite();
+    if ((sim.steps & 63) == 0) {
+      sim.require_finite();
+      st.stability.add(sim.require_stable_scene(), dt);
+    }
     hook(sim);
   }
 
@@ -232,6 +238,7 @@ Result run(const Config& cfg, Hook&& hook, Progress&& progress) {
     if (!slow) st.slow_since = -1;
     if (run.steps % 500 == 0) {
       run.require_finite();
+      st.stability.add(run.require_stable_scene(), dt);
       std::size_t n = 0;
       for (const auto& cc : run.pair_contacts())
         if (cc.i == k || cc.j == k) ++n;
@@ -243,6 +250,7 @@ Result run(const Config& cfg, Hook&& hook, Progress&& progress) {
   }
   res.max_depth = st.max_depth;
   res.max_projectile_contacts = st.max_projectile_contacts;
+  res.stability = st.stability;
   res.path_dissipated = st.path_dissipated;
   const double z_start = st.z_start, ke0 = st.ke0, pe0 = st.pe0, stored0 = st.stored0;
   run.require_finite();

@@ -70,7 +70,9 @@ int main(int argc, char** argv) {
                      {"potential_lost", r.potential_lost},
                      {"energy_balance_error", r.energy_balance_error},
                      {"max_projectile_contacts", r.max_projectile_contacts},
-                     {"max_overlap_over_radius", r.max_overlap_ratio}};
+                     {"max_overlap_over_radius", r.max_overlap_ratio},
+                     {"largest_contact_load", r.stability.largest_load},
+                     {"smallest_scene_margin", r.stability.smallest_margin}};
     cli::add_run_cost(j, r.steps, seconds, vtk);
     const auto dir = cli::output_dir(out);
     std::ostringstream csv;

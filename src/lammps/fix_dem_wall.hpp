@@ -60,6 +60,9 @@ class FixDemWall : public LAMMPS_NS::Fix, public ContactSource {
     const std::string where = "fix " + style_name();
     if (!atom->radius_flag || !atom->rmass_flag || !atom->omega_flag || !atom->torque_flag)
       error->all(DEM_FLERR, where + " needs atom_style sphere (radius, rmass, omega, torque)");
+    std::string from;
+    if (const double load = atoms_load_bound(atom, world, from); load > 0)
+      cap_unloading_slope(params_, update->dt, load);  // the paper's 2a slope, as the pair style's
     try {
       check_time_step(update->dt, Model::critical_time_step(params_, true));
     } catch (const ParameterError& e) {

@@ -36,10 +36,12 @@ inline auto make_args_checked(const S&, const Args&... args) {
 #include <cerrno>
 #include <cmath>
 #include <cstdlib>
+#include <limits>
 #include <regex>
 #include <string>
 
 #include "../../models/common.hpp"
+#include "../integrator.hpp"
 
 // Short file names in LAMMPS's "ERROR: ... (file:line)". Messages are always std::string: a
 // string literal would pick LAMMPS's fmt template overload of Error::all (see above).
@@ -49,6 +51,23 @@ namespace dem::lmp {
 
 // The models name their parameters as our command-line options ("--alpha-t"); a deck names them
 // as pair_coeff keywords ("alpha_t"). Same message otherwise.
+// The scene's load bound of the atoms present (src/integrator.hpp, scene_load_bound): their
+// radii and masses over all ranks, and three walls (a box corner); 0 without atoms. `from`
+// says what it was made of, for the error message.
+inline double atoms_load_bound(LAMMPS_NS::Atom* atom, MPI_Comm world, std::string& from) {
+  double lo[2] = {std::numeric_limits<double>::max(), std::numeric_limits<double>::max()}, hi[2] = {0, 0}, glo[2], ghi[2];
+  for (int i = 0; i < atom->nlocal; ++i) {
+    lo[0] = std::min(lo[0], atom->radius[i]); hi[0] = std::max(hi[0], atom->radius[i]);
+    lo[1] = std::min(lo[1], atom->rmass[i]); hi[1] = std::max(hi[1], atom->rmass[i]);
+  }
+  MPI_Allreduce(lo, glo, 2, MPI_DOUBLE, MPI_MIN, world);
+  MPI_Allreduce(hi, ghi, 2, MPI_DOUBLE, MPI_MAX, world);
+  if (!(ghi[0] > 0)) return 0.0;
+  from = std::to_string(contacts_bound(glo[0], ghi[0])) + " neighbours (radii " + fmt(glo[0]) + " .. " + fmt(ghi[0]) +
+         " m) and 3 walls";
+  return scene_load_bound(glo[0], ghi[0], glo[1], ghi[1], 3);
+}
+
 inline std::string deck_words(const std::string& message) {
   static const std::regex two("--([a-z]+)-([a-z]+)"), one("--([a-z]+)");
   std::string s = std::regex_replace(message, two, "$1_$2");

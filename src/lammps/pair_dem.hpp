@@ -19,6 +19,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <limits>
 #include <string>
 #include <vector>
 
@@ -100,6 +101,23 @@ class PairDem : public LAMMPS_NS::Pair, public ContactSource {
                                     "): " + deck_words(e.what()));
         }
       }
+
+    // The scene's stiffest mode (src/integrator.hpp, "Scenes"): contacts are not known yet, so
+    // the load is bounded from the radii and masses present, plus three walls (a box corner).
+    std::string from;
+    if (const double load = atoms_load_bound(atom, world, from); load > 0) {
+      for (auto& p : params_) cap_unloading_slope(p, update->dt, load);  // the paper's 2a slope
+      for (int i = 1; i <= atom->ntypes; ++i)
+        for (int j = i; j <= atom->ntypes; ++j) {
+          if (!setflag[i][j]) continue;
+          try {
+            check_scene_time_step(update->dt, Model::critical_time_step(params_[index(i, j)], true, load), load, from);
+          } catch (const ParameterError& e) {
+            error->all(DEM_FLERR, where + " (types " + std::to_string(i) + " " + std::to_string(j) +
+                                      "): " + deck_words(e.what()));
+          }
+        }
+    }
 
     // Largest radius per type, for the neighbour cutoff (init_one).
     std::vector<double> mine(atom->ntypes + 1, 0.0);

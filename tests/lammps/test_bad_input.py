@@ -62,6 +62,9 @@ cases = [
      r"ERROR: pair dem/pournin \(types 1 1\): timestep = 2e-05 is out of range: allowed 0 < dt <= "),
     ("no ghost velocities", deck(comm=""),
      r"ERROR: pair dem/pournin needs ghost velocities: comm_modify vel yes"),
+    ("time step beyond the scene bound (14 equal neighbours and 3 walls)", deck(timestep="timestep 7e-6"),
+     r"ERROR: pair dem/pournin \(types 1 1\): timestep = 7e-06 is out of range: allowed dt <= 6\.75\d*e-06 s, half the "
+     r"stability limit of the scene's stiffest mode \(a grain load of 17 contacts, 14 neighbours"),
     ("grains through each other", deck(coeff="pair_coeff * * e_n 0.9 t_c 1e-2 alpha 0.5", timestep="timestep 5e-5", speed=20.0),
      r"ERROR on proc 0: pair dem/pournin: at step \d+ grains 1 and 2 overlap by .*go through each other"),
 ]
