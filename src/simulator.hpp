@@ -156,6 +156,14 @@ struct RunFailure : std::runtime_error {
   using std::runtime_error::runtime_error;
 };
 
+// The deepest overlap a contact may reach, as a fraction of the smaller radius, before the run
+// stops (Simulator::check_contact; issue 8 asks for a clear stop at 20 %). Why there: the laws
+// treat contacts as small overlaps of rigid spheres; at 0.2 R the lever arm R of Eq. (17) is
+// already 10 % off the true R - xi/2, and a linear contact calibrated for t_c reaches it only
+// at speeds 20 times those giving the 1 % overlaps soft-sphere DEM is meant for: a contact far
+// too soft for the impact, whose results would not mean what they say.
+inline constexpr double deepest_overlap = 0.2;
+
 template <class ModelArg, class Scene, class Integrator = VelocityVerlet>
 class Simulator {
  public:
@@ -910,7 +918,7 @@ class Simulator {
           if constexpr (events) f = weigh(c, f);  // [event-aware]
           out[e].f = f;  // kept for observers and the energy ledger
           give(e, j, f, u);
-          if (xi_n > 0.5 * r_min || jumped) worst = std::min(worst, 2 * std::uint64_t(e) + jumped);
+          if (xi_n > deepest_overlap * r_min || jumped) worst = std::min(worst, 2 * std::uint64_t(e) + jumped);
         } else if (on[e]) {
           if constexpr (events) {  // [event-aware] released inside the last step: correct its last sample
             if (c.event.phase != EventState::released && spring_dt_ > 0.0) {
@@ -971,17 +979,17 @@ class Simulator {
     }
   }
 
-  // An overlap beyond half the smaller radius, or a contact normal that turns by more than 45
-  // degrees in one step, means the grains are going through each other (an impact too fast for
-  // the stiffness, or a step too long for the motion): Eqs. (1)-(2) then no longer describe two
-  // touching spheres, and every result after that would be meaningless. (Soft-sphere overlaps
-  // are meant to be a small fraction of the radius; the column's are 1e-4 of it.)
+  // An overlap beyond deepest_overlap (0.2) of the smaller radius, or a contact normal that turns
+  // by more than 45 degrees in one step, means the grains are going through each other (an impact
+  // too fast for the stiffness, or a step too long for the motion): Eqs. (1)-(2) then no longer
+  // describe two touching spheres, and every result after that would be meaningless. (Soft-sphere
+  // overlaps are meant to be a small fraction of the radius; the column's are 1e-4 of it.)
   void check_contact(const Record& c, bool wall, bool jumped) const {
     const auto& id = particles.id;
     fail("at step " + std::to_string(steps + 1) + ", t = " + fmt(time) + " s grain " + std::to_string(id[c.i]) + " and " +
          (wall ? "wall " + std::to_string(c.j) : "grain " + std::to_string(id[c.j])) +
          (jumped ? ": the contact normal turned by more than 45 degrees in one step"
-                 : " overlap by " + fmt(c.overlap) + " m, more than half a radius") +
+                 : " overlap by " + fmt(c.overlap) + " m, more than " + fmt(100 * deepest_overlap) + " % of the smaller radius") +
          " (" + branch_of(c) + "); the grains go through each other (contact too soft for this impact: shorter --t-c or lower speed)");
   }
 

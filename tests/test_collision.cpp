@@ -525,11 +525,12 @@ BOOST_AUTO_TEST_CASE(viscoelastic_contact_closes_at_its_closing_rate) {
 }
 
 // Grains that go through each other stop the run (Simulator::check_contact): (1) a contact so soft
-// for the impact that the overlap would reach 0.7 R (t_c chosen so that v/omega = 0.7 R, omega
-// the loading branch's frequency) must stop, at 0.35 R it must not; (2) a grazing impact
-// (impact parameter 1.5 R, so the overlap stays below 0.25 R) at a speed of two radii per step,
-// sampled at 0.92 R before and 1.08 R after the closest approach: the normal turns by 66 degrees
-// in one step, and that must stop the run too.
+// for the impact that the overlap would reach 0.3 R (t_c chosen so that v/omega = 0.3 R, omega
+// the loading branch's frequency) must stop (beyond deepest_overlap = 0.2 R), at 0.15 R it must
+// not (the 20 % edge itself: tests/test_extreme.cpp); (2) a grazing impact (impact parameter
+// 1.7 R) at 1.6 radii per step, sampled 0.8 R before and 0.8 R after the closest approach: the
+// overlap there is 0.12 R, below the depth stop, but the normal turns by 2 atan(0.8/1.7) = 50
+// degrees in one step, and that must stop the run too.
 BOOST_AUTO_TEST_CASE_TEMPLATE(grains_going_through_each_other_stop_the_run, Model, ThreeModels) {
   auto fails = [](const collision::Config& c, const std::string& why) {
     try {
@@ -541,17 +542,17 @@ BOOST_AUTO_TEST_CASE_TEMPLATE(grains_going_through_each_other_stop_the_run, Mode
     }
     return false;
   };
-  for (double depth : {0.7, 0.35}) {
+  for (double depth : {0.3, 0.15}) {
     collision::Config c = config(1.0 / 200, false, 0, 0.5);
     const double w = c.speed / (depth * c.radius);  // Walton: omega_1 = pi (1 + e)/(2 t_c), else pi/t_c
     c.spec.t_c = pi / w * (std::is_same_v<Model, Walton> ? (1 + c.spec.e_n) / 2 : 1.0);
     c.dt = c.spec.t_c / 200;
     BOOST_TEST_INFO("overlap about " << depth << " R");
-    BOOST_CHECK_EQUAL(fails(c, "more than half a radius"), depth > 0.5);
+    BOOST_CHECK_EQUAL(fails(c, "more than 20 % of the smaller radius"), depth > 0.2);
   }
-  collision::Config c = config(1.0 / 200, false, std::asin(0.75) * 180 / pi, 0.5);
-  c.speed = 2 * c.radius / c.dt;
-  c.touch_phase = 0.8;
+  collision::Config c = config(1.0 / 200, false, std::asin(0.85) * 180 / pi, 0.5);
+  c.speed = 1.6 * c.radius / c.dt;
+  c.touch_phase = 1 - (2 * std::sqrt(1 - 0.85 * 0.85) - 0.8) / 1.6;  // touches at 1.054 R before: first sample at 0.8 R
   BOOST_CHECK(fails(c, "turned by more than 45 degrees"));
 }
 
