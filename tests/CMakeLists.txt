@@ -20,6 +20,7 @@ dem_test(test_dense)
 dem_test(test_scenes)
 dem_test(test_events)
 dem_test(test_stability)
+dem_test(test_extreme)
 add_test(NAME stability_cli COMMAND bash ${CMAKE_SOURCE_DIR}/tests/test_stability_cli.sh ${CMAKE_BINARY_DIR}/bin)
 # The short work-precision study (cases/accuracy): fitted orders and the event policy's targets.
 # Debian's python (the one with python3-matplotlib), else any python3.

@@ -148,7 +148,14 @@ Result run(const Config& cfg, Hook&& hook = {}) {
   res.dt = dt;
   bool started = false, released = false, over = false;
   Vec3 u_end = u0;
-  const long max_steps = static_cast<long>(50.0 * sp.t_c / dt) + 1000;
+  // A guard against runs that never end: 50 t_c of contact force, or twice the model's own
+  // single-contact duration where it has one (the paper's model: t_c/2 + t_a + t_b, 354 t_c at
+  // e_n = 0.001). Once the force is released the grains fly apart force-free, however long that
+  // takes (Walton's plastic overlap closes 2 t_c (1 - e)/(pi e) later: 636 t_c at e_n = 0.001).
+  double longest = 50.0 * sp.t_c;
+  if constexpr (requires { Model::single_contact_duration(params); })
+    longest = std::max(longest, 2.0 * Model::single_contact_duration(params));
+  const long max_steps = static_cast<long>(longest / dt) + 1000;
   // What a restart must carry besides the simulator; the hook is called once the step's
   // bookkeeping is done, so that a checkpoint holds all of it.
   cli::keep(hook, "result", res);
@@ -158,7 +165,11 @@ Result run(const Config& cfg, Hook&& hook = {}) {
   cli::keep(hook, "u_end", u_end);
   hook(sim);
   while (!over) {
-    if (sim.steps > max_steps) throw std::runtime_error("the grains did not separate within 50 t_c");
+    if (sim.steps > max_steps) {
+      const bool receding = cfg.wall ? rel_vel().x() > 0 : rel_pos().dot(rel_vel()) > 0;
+      if (!(released && receding))
+        throw std::runtime_error("the grains did not separate within " + fmt(longest / sp.t_c) + " t_c");
+    }
     if (!started) {  // free flight so far: if the contact opens during this step, it opens at
       const double t_open = sim.time + event_time(reach0, +1.0);
       sim.step();
