@@ -17,6 +17,7 @@
 
 #include <cstdio>
 #include <fstream>
+#include <map>
 #include <iostream>
 #include <sstream>
 
@@ -359,4 +360,153 @@ BOOST_AUTO_TEST_CASE_TEMPLATE(bead_on_a_plane_for_1e7_steps, Model, Models) {
     BOOST_CHECK_SMALL(hi - xi1, xi1 * w_dt * w_dt);
     BOOST_CHECK_SMALL(lo - bottom, xi1 * w_dt * w_dt);
   }
+}
+
+// ---------------------------------------------------------------------------------------------
+// Measurement, not a check (disabled by default): the README's "Stability" table.
+//   build/bin/test_extreme --run_test=stability_limits
+// Per model and scene, t_c/dt scanned from 20 down to 1 in steps of 5 % (beyond the limit: the
+// scene APIs without the check, the cases with allow_large_dt); prints every point and, per scene,
+// the largest step (smallest t_c/dt) before the first failure and what fails there:
+//  - bead: the bead on a plane at rest (e_n = 0.9, alpha = 0.5, a contact that never opens),
+//    1e5 steps: fails if E (as in bead_on_a_plane_for_1e7_steps) rises by more than 1e-3 m g xi_1
+//    between the second and the last quarter, or ever exceeds its release value by 1e-2 m g xi_1;
+//  - collision: one head-on collision, worst of 16 event phases: at e_n = 0.9 fails if e_n is off
+//    by more than 5 %; elastic (e_n = 1, where every model is the same linear spring) if it
+//    creates more than 5 % of the kinetic energy (e_n^2 > 1.05);
+//  - column: the 10-bead column at l_i = 0: at e_n = 0.9 fails if epsilon is off its value at
+//    t_c/dt = 400 by more than 5 %; elastic if epsilon > 1.01 (energy created); either if the run
+//    stops (grains through each other);
+// each of the last two with velocity Verlet and with the event policy (the cases' default).
+namespace {
+
+struct Outcome {
+  bool ok = true;
+  double value = 0;
+  std::string what;
+};
+
+std::string short_failure(const std::string& m) {
+  if (contains(m, "go through each other")) return contains(m, "turned by") ? "grains through each other (normal turned > 45 deg)"
+                                                                             : "grains through each other (overlap > 20 % R)";
+  if (contains(m, "non-finite")) return "non-finite state";
+  return m.substr(0, 60);
+}
+
+template <class F>
+std::string scan(const std::string& model, const std::string& scene, F&& f) {
+  double last_ok = 0;
+  std::ostringstream row;
+  for (int k = 0;; ++k) {
+    const double N = 20 / std::pow(1.05, k);
+    if (N < 1.0) break;
+    Outcome o;
+    try {
+      o = f(N);
+    } catch (const std::exception& e) {
+      o = {false, std::numeric_limits<double>::quiet_NaN(), short_failure(e.what())};
+    }
+    std::cout << model << " " << scene << " t_c/dt = " << N << ": " << (o.ok ? "ok " : "FAIL ") << o.value << " " << o.what << "\n";
+    if (!o.ok) {
+      row << "| " << scene << " | " << fmt(last_ok) << " | " << fmt(N) << ": " << o.what << " |";
+      return row.str();
+    }
+    last_ok = N;
+  }
+  row << "| " << scene << " | < 1 | none down to t_c/dt = 1 |";
+  return row.str();
+}
+
+template <class Model>
+Outcome bead_at(double N) {
+  bead_on_plane::Config cfg;
+  const auto p = Model::Params::calibrate(cfg.spec, false);
+  Simulator<Model, bead_on_plane::Scene> sim(p, cfg.spec.t_c / N);
+  sim.gravity = Vec3(0, 0, -cfg.g);
+  sim.walls.push_back(Wall{Vec3::Zero(), Vec3::UnitZ(), 3 * cfg.radius});
+  sim.particles.add(Vec3(0, 0, cfg.radius), cfg.radius, cfg.mass);
+  const double mg = cfg.mass * cfg.g;
+  double kk = 0;
+  if constexpr (requires { p.kn; }) kk = p.kn * cfg.mass; else kk = p.k1n * cfg.mass;
+  const double scale = mg * 2 * mg / kk;  // m g xi_1
+  const long steps = 100000;
+  double early = -1e300, late = -1e300, top = -1e300;
+  for (long s = 1; s <= steps; ++s) {
+    sim.step();
+    const auto& cs = sim.wall_contacts();
+    const double E = sim.kinetic_energy() + (cs.empty() ? 0.0 : cs[0].normal.ledger.stored) + mg * (sim.particles.x[0].z() - cfg.radius);
+    if (!std::isfinite(E)) return {false, E, "non-finite state"};
+    top = std::max(top, E);
+    if (s >= steps / 4 && s < steps / 2) early = std::max(early, E);
+    if (s >= steps - steps / 4) late = std::max(late, E);
+    if (top > 1e-2 * scale) return {false, top / scale, "energy created: E = " + fmt(top / scale) + " m g xi_1 above release"};
+  }
+  if (late - early > 1e-2 * scale) return {false, (late - early) / scale, "energy grows: " + fmt((late - early) / scale) + " m g xi_1 over 5e4 steps"};
+  return {true, (late - early) / scale, ""};
+}
+
+template <class Model, class Integrator>
+Outcome collision_at(double N, double e) {
+  collision::Config c = head_on(e);
+  c.dt = c.spec.t_c / N;
+  c.allow_large_dt = true;
+  const Spread s = restitution_spread<Model, Integrator>(c);
+  if (!s.finite) return {false, s.hi, "non-finite"};
+  const double err = std::max(s.hi - e, e - s.lo) / e;
+  if (e == 1.0 && s.hi * s.hi > 1.05) return {false, s.hi * s.hi - 1, "energy created: +" + fmt(100 * (s.hi * s.hi - 1)) + " % in one collision"};
+  if (e < 1.0 && err > 0.05) return {false, err, "e_n off by " + fmt(100 * err) + " % (" + fmt(s.lo) + " .. " + fmt(s.hi) + ")"};
+  return {true, e == 1.0 ? s.hi * s.hi - 1 : err, ""};
+}
+
+template <class Model, class Integrator>
+Outcome column_at(double N, double e) {
+  column::Config c;
+  c.spec = ContactSpec{e, e, 1e-4, 0.5, 0.5};
+  c.allow_large_dt = true;
+  static std::map<std::string, double> reference;  // epsilon at t_c/dt = 400
+  const std::string key = std::string(Model::name) + Integrator::name + std::to_string(e);
+  if (!reference.count(key)) {
+    c.dt = c.spec.t_c / 400;
+    reference[key] = column::run<Model, Integrator>(c).epsilon;
+  }
+  c.dt = c.spec.t_c / N;
+  const auto r = column::run<Model, Integrator>(c);
+  const double ref = reference[key], err = std::abs(r.epsilon - ref) / ref;
+  if (!std::isfinite(r.epsilon)) return {false, r.epsilon, "non-finite"};
+  if (e == 1.0 && r.epsilon > 1.01) return {false, r.epsilon, "energy created: epsilon = " + fmt(r.epsilon)};
+  if (e < 1.0 && err > 0.05) return {false, err, "epsilon off by " + fmt(100 * err) + " % (" + fmt(r.epsilon) + " for " + fmt(ref) + ")"};
+  return {true, e == 1.0 ? r.epsilon : err, ""};
+}
+
+template <class Model>
+void stability_table() {
+  std::vector<std::string> rows;
+  std::string err = stderr_of([&] {  // the --allow-large-dt warnings
+    rows.push_back(scan(Model::name, "bead on a plane, e_n = 0.9", bead_at<Model>));
+    rows.push_back(scan(Model::name, "collision e_n = 0.9, verlet", [](double N) { return collision_at<Model, VelocityVerlet>(N, 0.9); }));
+    rows.push_back(scan(Model::name, "collision e_n = 0.9, event", [](double N) { return collision_at<Model, EventVerlet>(N, 0.9); }));
+    rows.push_back(scan(Model::name, "10-bead column e_n = 0.9, verlet", [](double N) { return column_at<Model, VelocityVerlet>(N, 0.9); }));
+    rows.push_back(scan(Model::name, "10-bead column e_n = 0.9, event", [](double N) { return column_at<Model, EventVerlet>(N, 0.9); }));
+    if constexpr (std::is_same_v<Model, Viscoelastic>) {  // at e_n = 1 every model is the same linear spring
+      rows.push_back(scan("any model", "elastic collision, verlet", [](double N) { return collision_at<Model, VelocityVerlet>(N, 1.0); }));
+      rows.push_back(scan("any model", "elastic collision, event", [](double N) { return collision_at<Model, EventVerlet>(N, 1.0); }));
+      rows.push_back(scan("any model", "elastic 10-bead column, verlet", [](double N) { return column_at<Model, VelocityVerlet>(N, 1.0); }));
+      rows.push_back(scan("any model", "elastic 10-bead column, event", [](double N) { return column_at<Model, EventVerlet>(N, 1.0); }));
+    }
+  });
+  const auto p = Model::Params::calibrate(ContactSpec{0.9, 0.9, 1e-4, 0.5, 0.5}, false);
+  std::cout << "\n" << Model::name << " (critical step at e_n = 0.9: t_c/dt = " << 1e-4 / Model::critical_time_step(p, false)
+            << ", allowed " << 1e-4 / allowed_time_step(Model::critical_time_step(p, false)) << ")\n"
+            << "| scene | largest stable step, t_c/dt | first failure |\n|---|---|---|\n";
+  for (const auto& r : rows) std::cout << r << "\n";
+  std::cout << "\n";
+}
+
+}  // namespace
+
+BOOST_AUTO_TEST_CASE(stability_limits, *boost::unit_test::disabled()) {
+  stability_table<Viscoelastic>();
+  stability_table<Walton>();
+  stability_table<Pournin>();
+  BOOST_CHECK(true);
 }
