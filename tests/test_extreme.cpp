@@ -270,7 +270,7 @@ BOOST_AUTO_TEST_CASE_TEMPLATE(impacts_beyond_20_percent_overlap_stop, Model, Mod
     collision::Config c = head_on(0.9);
     c.wall = wall;
     c.dt = allowed_step<Model>(c.spec);
-    const double R = c.radius, edge = c.speed * deepest_overlap * R / collision::run<Model>(c).max_overlap;
+    const double R = c.radius, edge = c.speed * 0.2 * R / collision::run<Model>(c).max_overlap;  // 0.2: issue 8's, not the engine's constant
     BOOST_TEST_INFO(Model::name << (wall ? " wall" : " pair") << ", 20 % reached at " << edge << " m/s");
     c.speed = 0.99 * edge;
     const auto below = collision::run<Model>(c);
