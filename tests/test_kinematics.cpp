@@ -118,9 +118,10 @@ BOOST_AUTO_TEST_CASE(spring_of_an_initial_overlap_starts_at_zero) {
 
 // Eq. (1) for every pair: the contacts the engine holds are exactly the pairs that overlap,
 // xi_n = R_i + R_j - |x_j - x_i| > 0, with the overlap it reports, at every step, found here by
-// brute force over all pairs (nearest periodic image). Grains fly at 20 m/s, half a skin every
-// 15 steps, so the neighbour lists are rebuilt often; the cell-grid scene is periodic along x and
-// y, holds a grain five times larger than the others, and re-sorts the grains in memory.
+// brute force over all pairs (nearest periodic image). Grains fly at 10 m/s (closing at up to
+// 20 m/s: overlaps up to v/omega_1 = 0.13 R, below the 20 % stop), half a skin every 30 steps,
+// so the neighbour lists are rebuilt often; the cell-grid scene is periodic along x and y, holds
+// a grain five times larger than the others, and re-sorts the grains in memory.
 struct CloudGrid : SceneTraits {
   using Neighbours = CellGrid;
   static constexpr std::array<bool, 3> periodic{true, true, false};
@@ -149,11 +150,11 @@ void contacts_are_the_overlapping_pairs(int n, bool large) {
         if (Scene::periodic[a]) d[a] -= L * std::round(d[a] / L);
       free = free && d.norm() > R + p.R[k];
     }
-    if (free) p.add(x, R, 1e-6, 20.0 * Vec3(u(rng) - 0.5, u(rng) - 0.5, u(rng) - 0.5).normalized());
+    if (free) p.add(x, R, 1e-6, 10.0 * Vec3(u(rng) - 0.5, u(rng) - 0.5, u(rng) - 0.5).normalized());
   }
   if constexpr (Scene::periodic[0]) sim.resort_every = 3;
   long seen = 0;
-  for (int step = 0; step < 300; ++step) {
+  for (int step = 0; step < 600; ++step) {
     sim.step();
     std::map<std::pair<std::uint32_t, std::uint32_t>, double> want, got;
     for (std::size_t i = 0; i < p.size(); ++i)
@@ -174,7 +175,7 @@ void contacts_are_the_overlapping_pairs(int n, bool large) {
     }
     seen += static_cast<long>(want.size());
   }
-  BOOST_TEST_MESSAGE(seen << " contacts over 300 steps, " << sim.neighbour_builds() << " neighbour builds");
+  BOOST_TEST_MESSAGE(seen << " contacts over 600 steps, " << sim.neighbour_builds() << " neighbour builds");
   BOOST_CHECK_GT(seen, 300);
   BOOST_CHECK_GT(sim.neighbour_builds(), 10);
 }
@@ -189,7 +190,8 @@ BOOST_AUTO_TEST_CASE(contacts_are_the_overlapping_pairs_all_pairs) {
 // The spring through the engine's contact loop (Eqs. 2, 3, 6 as Simulator::evaluate applies
 // them) against the exact solution, on a prescribed motion: contacts so soft (t_c = 1e4 s, no
 // damping) that the grains keep their velocities and spins, so grain 2 passes grain 1 on a straight line
-// (impact parameter 0.85 (R1 + R2): the normal turns by 64 degrees) while both spin in 3D. Then
+// (impact parameter 0.93 (R1 + R2): the normal turns by 43 degrees, the overlap reaches 0.7 mm,
+// 18 % of R1, below the 20 % stop) while both spin in 3D. Then
 //   xi_t' = -(v_c - (v_c.u) u) + (u x u') x xi_t,  v_c = v + u x (R1 w1 + R2 w2),
 // integrated here with RK4 (1000 sub-steps per step) from the spring the engine holds at its
 // first step in contact (the contact opens between samples: that first increment is another
@@ -200,7 +202,7 @@ BOOST_AUTO_TEST_CASE(spring_transport_is_second_order_along_a_passage) {
   ContactSpec spec;
   spec.e_n = 1.0; spec.e_t = 1.0; spec.t_c = 1e4;  // no dashpot: forces of order 1e-7 m/s^2
   spec.mu = std::numeric_limits<double>::infinity();
-  const double R1 = 4e-3, R2 = 6e-3, D = R1 + R2, b = 0.85 * D, v = 1.0;
+  const double R1 = 4e-3, R2 = 6e-3, D = R1 + R2, b = 0.93 * D, v = 1.0;
   const Vec3 vhat = Vec3(0.3, 1, -0.4).normalized(), nhat = vhat.cross(Vec3(1, 0, 0.2)).normalized();
   const Vec3 w1(30, -10, 20), w2(-5, 25, 15), arm = R1 * w1 + R2 * w2;
   const double T = 2 * std::sqrt(D * D - b * b) / v;  // time in contact

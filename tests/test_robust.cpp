@@ -214,7 +214,7 @@ namespace {
 // A small bed for the impact (cases/impact): two layers of 8 x 8 grains of 0.96 mm, the
 // upper one in the hollows of the lower, 0.1 um above touching (in contact from step ~70 on),
 // periodic over 8 mm x 8 mm; `bad` moves one upper grain into its neighbour (more
-// than half a radius of overlap) or makes one grain so small that its mass is 0 (its motion
+// than 20 % of a radius of overlap: 0.54 R) or makes one grain so small that its mass is 0 (its motion
 // becomes non-finite).
 void write_small_bed(const fs::path& f, const std::string& bad = "") {
   const double s = 1e-3, d = 0.96e-3, R = d / 2, h = std::sqrt(d * d - 0.5 * s * s);
@@ -302,7 +302,9 @@ BOOST_AUTO_TEST_CASE(impact_failure_during_the_relax_is_diagnosed) {
     BOOST_TEST_CONTEXT(bad) {
       BOOST_TEST(r.status == 3, r.err);
       BOOST_TEST(r.err_lines() == 1);
-      const std::string want = bad == "overlap" ? "error: at step 1, t = 0 s grain 1 and grain 9 overlap by"
+      // the moved grain overlaps grain 64 by 0.24 R and grain 9 by 0.54 R: both beyond the 20 %
+      // stop, the first contact in slot order is named
+      const std::string want = bad == "overlap" ? "error: at step 1, t = 0 s grain 1 and grain 64 overlap by"
                                                 : "error: the simulation became non-finite at step 64, t = 0.000128 s: position of grain 69";
       BOOST_TEST(r.err.find(want) != std::string::npos, r.err);
       BOOST_TEST(r.err.find("state in " + bad + "/failure.h5") != std::string::npos, r.err);
