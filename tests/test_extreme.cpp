@@ -128,7 +128,7 @@ Spread restitution_spread(collision::Config c, int phases = 16) {
 //  - viscoelastic, event policy: no first-order jumps left; we require half the Verlet bound
 //    (measured at most 0.36 of it, at e = 0.001: 5.1 %);
 //  - Walton and the paper's model, velocity Verlet: 1.2 %, allowed_step_error's bound (its
-//    measured 1.0 % over e_n = 0.1 .. 1); measured here up to 1.10 % (e_n = 0.99), 0.92 % at 0.001;
+//    measured 1.0 % over e_n = 0.1 .. 1); measured here up to 1.10 % (e_n = 0.99), 0.90 % at 0.001;
 //  - event policy: the paper's model 1.5 % (measured 1.18 %, e_n = 0.9); Walton 4 %: at e_n = 0.9
 //    it measures 3.15 % (0.22 % with Verlet): its force ends at the plastic overlap 0.07 t_c, less
 //    than a step, before the grains part, and the policy's release correction extrapolates the last
