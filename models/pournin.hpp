@@ -372,6 +372,14 @@ struct PourninModel {
     return std::max(1.0, 4.5 * (1.0 - e2) / e2);
   }
 
+  // The normal slope a contact is on now over the one critical_time_step assumes: above 1 on a
+  // 2a line steeper than the single contact's (a knee near xi; scenes weigh their time-step
+  // bound by it, Simulator::scene_bound).
+  static double stiffness_excess(const Params& p, const NormalState& s, double m_eff) {
+    if (!s.unloading || s.branch != Branch::unloading || !(m_eff > 0)) return 1.0;
+    return s.k2a / (p.k1n * m_eff * std::max(1.0, resolved_k2a_ratio(p.alpha, p.e2n)));
+  }
+
   // `contacts`: a grain's largest number of simultaneous contacts (README, "Stability").
   static double critical_time_step(const Params& p, bool tangential, double contacts = 1) {
     double k = p.k1n * std::max(1.0, resolved_k2a_ratio(p.alpha, p.e2n));

@@ -105,10 +105,12 @@ inline void check_scene_time_step(double dt, double critical_at_load, double loa
 // What a 3D case reports of the bound over its run (plain data: restart files carry it).
 struct SceneStability {
   double largest_load = 0, smallest_margin = std::numeric_limits<double>::infinity();  // allowed_dt/dt
+  double largest_stiffness_excess = 1;  // the paper's 2a over the slope the step check assumes
   template <class Bound>
   void add(const Bound& b, double dt) {
     largest_load = std::max(largest_load, b.load);
     smallest_margin = std::min(smallest_margin, b.allowed_dt / dt);
+    largest_stiffness_excess = std::max(largest_stiffness_excess, b.stiffness_excess);
   }
 };
 

@@ -52,4 +52,13 @@ DEM_HOT TransportedSpring transport_spring(const Vec3& xi_t, const Vec3& u_old, 
   return {tangential_part(rotated + inc, u_new), inc};
 }
 
+// The deepest overlap a contact may reach, as a fraction of the smaller radius, before the run
+// stops (Simulator::check_contact, the LAMMPS adapter's too_deep; issue 8 asks for a clear stop
+// at 20 %). Why there: the laws treat contacts as small overlaps of rigid spheres; at 0.2 R the
+// lever arm R of Eq. (17) is already 10 % off the true R - xi/2, and a linear contact
+// calibrated for t_c reaches it only at speeds 20 times those giving the 1 % overlaps
+// soft-sphere DEM is meant for: a contact far too soft for the impact, whose results would not
+// mean what they say.
+inline constexpr double deepest_overlap = 0.2;
+
 }  // namespace dem

@@ -156,13 +156,6 @@ struct RunFailure : std::runtime_error {
   using std::runtime_error::runtime_error;
 };
 
-// The deepest overlap a contact may reach, as a fraction of the smaller radius, before the run
-// stops (Simulator::check_contact; issue 8 asks for a clear stop at 20 %). Why there: the laws
-// treat contacts as small overlaps of rigid spheres; at 0.2 R the lever arm R of Eq. (17) is
-// already 10 % off the true R - xi/2, and a linear contact calibrated for t_c reaches it only
-// at speeds 20 times those giving the 1 % overlaps soft-sphere DEM is meant for: a contact far
-// too soft for the impact, whose results would not mean what they say.
-inline constexpr double deepest_overlap = 0.2;
 
 template <class ModelArg, class Scene, class Integrator = VelocityVerlet>
 class Simulator {
@@ -269,18 +262,33 @@ class Simulator {
   // The scene's stiffest mode (integrator.hpp, "Scenes"): the largest grain load (Gershgorin
   // row sum, in units of one contact's omega^2) over the contacts open now, and the time step
   // that bound allows. One pass over the slots, on demand (the cases look every ~100 steps).
-  struct SceneBound { double load = 0, allowed_dt = std::numeric_limits<double>::infinity(); std::uint32_t grain = 0; };
+  // A hysteretic law on a branch steeper than the one its critical_time_step assumes (the
+  // paper's 2a near its knee: Model::stiffness_excess) weighs its contact by that excess.
+  struct SceneBound {
+    double load = 0, allowed_dt = std::numeric_limits<double>::infinity();
+    double stiffness_excess = 1;  // the largest over the contacts (1: none steeper)
+    std::uint32_t grain = 0;
+  };
   SceneBound scene_bound() const {
     const Particles& p = particles;
     const std::size_t n = p.size();
     std::vector<double> load(n, 0.0);
+    SceneBound b;
+    auto excess = [&](const SlotState& s, const Params& prm) {
+      double x = 1.0;
+      if constexpr (requires { Model::stiffness_excess(prm, s.normal, s.m_eff); })
+        x = std::max(1.0, Model::stiffness_excess(prm, s.normal, s.m_eff));
+      b.stiffness_excess = std::max(b.stiffness_excess, x);
+      return x;
+    };
     const Table& P = pairs_;
     for (std::size_t i = 0; i + 1 < P.rows.row.size() && i < n; ++i)
       for (std::uint32_t e = P.rows.row[i]; e < P.rows.row[i + 1]; ++e)
         if (P.on[e]) {
           const std::uint32_t j = P.rows.other[e];
-          load[i] += load_share(p.m[i], p.m[j]);
-          load[j] += load_share(p.m[j], p.m[i]);
+          const double x = excess(P.rec[e], params);
+          load[i] += x * load_share(p.m[i], p.m[j]);
+          load[j] += x * load_share(p.m[j], p.m[i]);
         }
     // A wall law of its own: its contacts weigh by its omega^2 relative to the grains' law.
     const double c1 = Model::critical_time_step(params, tangential), cw = Model::critical_time_step(wall_params, tangential);
@@ -288,8 +296,7 @@ class Simulator {
     const Table& W = walls_;
     for (std::size_t i = 0; i + 1 < W.rows.row.size() && i < n; ++i)
       for (std::uint32_t e = W.rows.row[i]; e < W.rows.row[i + 1]; ++e)
-        if (W.on[e]) load[i] += wall_weight;
-    SceneBound b;
+        if (W.on[e]) load[i] += excess(W.rec[e], wall_params) * wall_weight;
     for (std::size_t i = 0; i < n; ++i)
       if (load[i] > b.load) { b.load = load[i]; b.grain = p.id[i]; }
     if (b.load > 0) b.allowed_dt = scene_fraction * Model::critical_time_step(params, tangential, b.load);

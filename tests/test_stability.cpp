@@ -313,3 +313,66 @@ BOOST_AUTO_TEST_CASE(scene_load_of_the_column) {
   BOOST_CHECK_CLOSE_FRACTION(b.load, 2.0, 1e-12);
   BOOST_CHECK_CLOSE_FRACTION(b.allowed_dt, scene_fraction * Viscoelastic::critical_time_step(p, false, 2), 1e-12);
 }
+
+// The paper's model weighs a contact by its 2a slope over the one its critical step assumes
+// (Pournin::stiffness_excess): 1 off the 2a line and for a single contact's own 2a, k2a over
+// that slope above it; the scene bound takes the excess into the load. Two grains on one
+// unloading: the excess is the single contact's, 1 (to round-off), the load 1; the same
+// contact with its 2a slope set 5 times steeper weighs 5/1.306 on each grain.
+BOOST_AUTO_TEST_CASE(scene_load_weighs_the_paper_s_steep_unloadings) {
+  const ContactSpec spec{0.9, 0.9, 1e-4, 0.5, 0.405};  // mu 0.5, alpha e^2/2
+  const auto p = Pournin::Params::calibrate(spec, true);
+  const double own = Pournin::resolved_k2a_ratio(p.alpha, p.e2n);
+  Pournin::NormalState s{};
+  BOOST_CHECK_EQUAL(Pournin::stiffness_excess(p, s, 0.01), 1.0);  // loading
+  s.unloading = true;
+  s.branch = Branch::unloading;
+  s.k2a = 5 * p.k1n * 0.01;
+  BOOST_CHECK_CLOSE_FRACTION(Pournin::stiffness_excess(p, s, 0.01), 5 / own, 1e-12);
+  s.branch = Branch::final_elastic;  // below the knee: 2b, softer
+  BOOST_CHECK_EQUAL(Pournin::stiffness_excess(p, s, 0.01), 1.0);
+
+  const double R = 0.005, m = 0.01, v = 0.2;
+  Simulator<Pournin, Cluster> sim(p, spec.t_c / 100);
+  sim.particles.add(Vec3(0, 0, 0), R, m, Vec3(v / 2, 0, 0));
+  sim.particles.add(Vec3(2 * R + 1e-9, 0, 0), R, m, Vec3(-v / 2, 0, 0));
+  bool seen = false;
+  for (int k = 0; k < 300 && !seen; ++k) {
+    sim.step();
+    const auto& cs = sim.pair_contacts();
+    if (cs.empty() || !cs[0].normal.unloading || cs[0].normal.branch != Branch::unloading) continue;
+    seen = true;
+    const auto b = sim.scene_bound();
+    BOOST_CHECK_CLOSE_FRACTION(b.stiffness_excess, 1.0, 1e-9);
+    BOOST_CHECK_CLOSE_FRACTION(b.load, 1.0, 1e-9);
+  }
+  BOOST_CHECK(seen);
+}
+
+// In a column at l_i = 0 the gross reading's unloadings get steeper than a single contact's
+// (README: k(2a) up to 3.6 k(1) against 1.306): the scene bound's load must then be the
+// excess-weighted count, recomputed here from the contact records (equal beads: share 1; the
+// plate: 1), every 10 steps over the first 3000.
+BOOST_AUTO_TEST_CASE(scene_load_of_a_column_with_steep_unloadings) {
+  column::Config c;
+  c.beads = 10;
+  c.spec = ContactSpec{0.9, 1.0, 1e-4, 0.5, 0.5};
+  const auto p = PourninGross::Params::calibrate(c.spec, false);
+  column::ColumnSimulator<PourninGross> sim(p, c.spec.t_c / 200);
+  const double R = c.radius;
+  sim.walls.push_back(Wall{Vec3::Zero(), Vec3::UnitZ(), 4 * R});
+  for (int k = 0; k < c.beads; ++k) sim.particles.add(Vec3(0, 0, R + k * 2 * R), R, c.mass, Vec3(0, 0, c.v0));
+  double largest = 1;
+  for (int k = 0; k < 3000; ++k) {
+    sim.step();
+    if (k % 10) continue;
+    std::vector<double> load(sim.particles.size(), 0.0);
+    auto w = [&](const auto& x) { return std::max(1.0, PourninGross::stiffness_excess(p, x.normal, x.m_eff)); };
+    for (const auto& x : sim.pair_contacts()) { load[x.i] += w(x); load[x.j] += w(x); }
+    for (const auto& x : sim.wall_contacts()) load[x.i] += w(x);
+    const auto b = sim.scene_bound();
+    BOOST_REQUIRE_CLOSE_FRACTION(b.load, *std::max_element(load.begin(), load.end()), 1e-12);
+    largest = std::max(largest, b.stiffness_excess);
+  }
+  BOOST_CHECK_GT(largest, 1.5);  // the case is exercised
+}

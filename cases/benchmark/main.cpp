@@ -56,7 +56,8 @@ int main(int argc, char** argv) {
                      {"kinetic_energy_end", r.kinetic_energy_end},
                      {"max_overlap", r.max_overlap},
                      {"largest_contact_load", r.stability.largest_load},
-                     {"smallest_scene_margin", r.stability.smallest_margin}};
+                     {"smallest_scene_margin", r.stability.smallest_margin},
+                     {"largest_stiffness_excess", r.stability.largest_stiffness_excess}};
     const auto dir = cli::output_dir(out);
     cli::write_json(dir / "summary.json", j);
     std::cout << j.dump() << "\n";

@@ -66,6 +66,7 @@ int main(int argc, char** argv) {
                      {"max_overlap_over_radius", r.max_overlap_ratio},
                      {"largest_contact_load", r.stability.largest_load},
                      {"smallest_scene_margin", r.stability.smallest_margin},
+                     {"largest_stiffness_excess", r.stability.largest_stiffness_excess},
                      {"static_overlap_over_radius", r.static_overlap_ratio},
                      {"outside_box", r.outside_box},
                      {"neighbour_builds", r.builds}};

@@ -72,7 +72,8 @@ int main(int argc, char** argv) {
                      {"max_projectile_contacts", r.max_projectile_contacts},
                      {"max_overlap_over_radius", r.max_overlap_ratio},
                      {"largest_contact_load", r.stability.largest_load},
-                     {"smallest_scene_margin", r.stability.smallest_margin}};
+                     {"smallest_scene_margin", r.stability.smallest_margin},
+                     {"largest_stiffness_excess", r.stability.largest_stiffness_excess}};
     cli::add_run_cost(j, r.steps, seconds, vtk);
     const auto dir = cli::output_dir(out);
     std::ostringstream csv;

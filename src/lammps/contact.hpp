@@ -102,11 +102,12 @@ void close(const typename Model::Params& p, ContactRecord<Model>& c, double rate
   c.tangential_force.setZero();
 }
 
-// Grains going through each other (Simulator::check_contact): an overlap beyond half the
-// smaller radius, or a normal that turned by more than 45 degrees in one step.
+// Grains going through each other (Simulator::check_contact): an overlap beyond deepest_overlap
+// (src/kinematics.hpp) of the smaller radius, or a normal that turned by more than 45 degrees
+// in one step.
 template <class Model>
 bool too_deep(const ContactRecord<Model>& c, const Vec3& u_new, double overlap, double radius) {
-  return overlap > 0.5 * radius || c.u.dot(u_new) < std::sqrt(0.5);
+  return overlap > deepest_overlap * radius || c.u.dot(u_new) < std::sqrt(0.5);
 }
 
 // The branch of Fig. 2 if the model has one (output only).
