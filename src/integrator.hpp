@@ -49,12 +49,13 @@ inline double allowed_time_step(double critical) { return resolved_fraction * cr
 // share(rho) = (1 + sqrt rho)/(1 + rho): 1 for equal grains, at most 1.207 (at rho = 0.172,
 // i lighter), -> 0 for a heavy grain (a projectile with hundreds of light neighbours loads its
 // row little); a wall contact adds 1. A grain's load is the sum over its contacts, and
-// omega_max^2 <= kappa max over grains of the load (Simulator::contact_load). The scenes then
+// omega_max^2 <= kappa max over grains of the load (Simulator::scene_bound). The scenes then
 // require dt <= scene_fraction * critical_time_step(p, tangential, load): half the linear limit
 // of the bound, because the 1000-bead column (n = 2 reached by every bead) failed at 0.8 - 0.95
 // of it after 3000 steps from contacts that reopen and close again (README, "Stability"). This
 // is a check on stability, next to the single contact's resolution (omega dt <= 0.3, checked
-// before the run): in a dense bed the load is 6 - 14 and the bound rarely binds at t_c/50.
+// before the run): the settled benchmark bed's largest load is 9, and the bound binds before
+// the resolution only above about 11.
 inline constexpr double scene_fraction = 0.5;
 inline double load_share(double m_i, double m_j) {
   return m_i + m_j > 0 ? (m_j + std::sqrt(m_i * m_j)) / (m_i + m_j) : 1.0;

@@ -156,7 +156,6 @@ struct RunFailure : std::runtime_error {
   using std::runtime_error::runtime_error;
 };
 
-
 template <class ModelArg, class Scene, class Integrator = VelocityVerlet>
 class Simulator {
  public:
