@@ -18,9 +18,12 @@ if(DEM_NATIVE)
 endif()
 add_compile_options(-Wall -Wextra -Wpedantic)
 # AddressSanitizer + UndefinedBehaviorSanitizer (issue 10): -DDEM_SANITIZE=ON, in its own build
-# folder; .ci/run runs the fast suites this way. Any report aborts the test.
+# folder; .ci/run runs the whole suite this way. Any report aborts the test.
 option(DEM_SANITIZE "build with -fsanitize=address,undefined" OFF)
 if(DEM_SANITIZE)
+  # -O1: the whole suite runs sanitized in .ci/run, and at -O3 a sanitized translation unit costs
+  # about 100 s of CPU to compile; -O1 keeps the scene suites fast enough to run.
+  set(CMAKE_CXX_FLAGS_RELEASE "-O1")
   add_compile_options(-fsanitize=address,undefined -fno-sanitize-recover=all -fno-omit-frame-pointer)
   add_link_options(-fsanitize=address,undefined)
 endif()
