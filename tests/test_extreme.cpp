@@ -122,8 +122,9 @@ Spread restitution_spread(collision::Config c, int phases = 16) {
 //  - viscoelastic, velocity Verlet, analytic: each dashpot jump (touch at v, release at e v) is
 //    applied up to dt/2 off, a velocity error of up to (c/m) v dt/2 = -ln(e) v h; the one at
 //    touch reaches the end scaled by e like the whole motion (linear), so e_n is off by at most
-//    -2 ln(e) e h, plus (pi h)^2/2 for the rest (test_collision.cpp, `continuous`). Measured 0.22
-//    (e = 1) to 0.78 (e = 0.01) of it: 9.6 % at e = 0.001, 0.10 % at e = 1 (the allowed step
+//    -2 ln(e) e h, a relative error of -2 ln(e) h, plus (pi h)^2/2 for the rest
+//    (test_collision.cpp, `continuous`). Measured 0.22
+//    (e = 1) to 0.78 (e = 0.01) of it: 9.6 % at e = 0.001, 0.99 % at e = 1 (the allowed step
 //    resolves the contact, not its restitution: README, "Accuracy");
 //  - viscoelastic, event policy: no first-order jumps left; we require half the Verlet bound
 //    (measured at most 0.36 of it, at e = 0.001: 5.1 %);
