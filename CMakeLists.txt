@@ -7,7 +7,12 @@ set(CMAKE_CXX_EXTENSIONS OFF)
 if(NOT CMAKE_BUILD_TYPE)
   set(CMAKE_BUILD_TYPE Release)
 endif()
-set(CMAKE_CXX_FLAGS_RELEASE "-O3")
+# DEM_OPT: the Release optimisation. The mutation runner (tests/mutation/run) builds its scratch
+# copies at "-O1 -fexpensive-optimizations", which compiles a test translation unit up to 1.7x
+# faster than -O3 and still contracts a*b+c into FMA as -O2/-O3 do (plain -O1 does not); results
+# may still differ from -O3 in the last bits, far below every test's tolerance.
+set(DEM_OPT "-O3" CACHE STRING "optimisation flags of Release builds")
+set(CMAKE_CXX_FLAGS_RELEASE "${DEM_OPT}")
 # The contact loop is arithmetic on 3-vectors: AVX and FMA shorten it by a quarter (measured by
 # the benchmark). The build is always local, so the default targets this machine's CPU;
 # -DDEM_NATIVE=OFF builds portable binaries (e.g. to run them under valgrind, which does not
