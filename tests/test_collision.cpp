@@ -501,6 +501,49 @@ BOOST_AUTO_TEST_CASE_TEMPLATE(unequal_grains_conserve_momenta, Model, ThreeModel
   unequal_pair<Model>(75, true);
 }
 
+// Eq. (20) between unequal grains: m_t = 1/(1/m1 + 1/m2 + R1^2/I1 + R2^2/I2). With equal grains
+// a typo in the rotational terms (R1^2/I1 twice) changes nothing, so this takes radii 4 and 7 mm
+// (masses 1:5.4; the typo would make m_t 0.67 of itself). A sticky (mu = inf) viscoelastic
+// impact at 5 degrees: the contact plane turns by v_t t_c/(R1 + R2) = 2.4e-4 rad only, so the
+// tangential motion is the calibrated oscillator of m_t and e_t must come out as on a wall,
+// within the wall's bound with_jumps(e_t, h) (dashpot jumps) plus 1e-3 for the turning plane
+// (about 4x the angle, whose effect is of its order). Measured: 7.6e-4, against the bound 2.6e-3;
+// the typo moves e_t by 7.0e-3.
+BOOST_AUTO_TEST_CASE(unequal_pair_tangential_restitution) {
+  ContactSpec s;
+  s.e_n = 0.9; s.e_t = 0.7; s.t_c = 1e-4; s.mu = std::numeric_limits<double>::infinity();
+  const auto p = Viscoelastic::Params::calibrate(s);
+  const double h = 1.0 / 400, dt = h * s.t_c;
+  Simulator<Viscoelastic, PairScene> sim(p, dt);
+  const double R1 = 0.004, R2 = 0.007, m1 = 2e-3, m2 = m1 * std::pow(R2 / R1, 3);
+  const Vec3 dir = Vec3(1, 0.3, -0.2).normalized();
+  const Vec3 side = dir.cross(Vec3::UnitZ()).normalized();
+  const double th = 5 * pi / 180, v = 0.3;
+  const Vec3 v_rel = -v * (std::cos(th) * dir + std::sin(th) * side);
+  const Vec3 x2 = (R1 + R2) * dir - (0.3 * s.t_c + 0.37 * dt) * v_rel;
+  sim.particles.add(Vec3::Zero(), R1, m1, -m2 / (m1 + m2) * v_rel, Vec3::Zero());
+  sim.particles.add(x2, R2, m2, m1 / (m1 + m2) * v_rel, Vec3::Zero());
+  auto vc = [&](const Vec3& u) {
+    const Particles& q = sim.particles;
+    return contact_velocity(u, q.v[0], q.v[1], q.w[0], q.w[1], R1, R2);
+  };
+  // Before: the free flight's contact velocity at touch (normal dir), its tangential part.
+  const Vec3 vt0 = vc(dir) - vc(dir).dot(dir) * dir, t0 = vt0.normalized();
+  Vec3 u_last = dir;
+  bool touched = false;
+  for (long n = 0; n < 4000; ++n) {
+    sim.step();
+    if (!sim.pair_contacts().empty()) { touched = true; u_last = sim.pair_contacts()[0].u; }
+    if (touched && sim.pair_contacts().empty()) break;
+  }
+  BOOST_REQUIRE(touched && sim.pair_contacts().empty());
+  // After: the same component in the plane of the last contact normal (turned by 2.4e-4 rad).
+  const Vec3 t1 = (t0 - t0.dot(u_last) * u_last).normalized();
+  const double e_t = -vc(u_last).dot(t1) / vt0.norm();
+  BOOST_TEST_MESSAGE("unequal pair e_t = " << e_t << " (target 0.7)");
+  BOOST_CHECK_SMALL(e_t - 0.7, with_jumps(0.7, h) + 1e-3);
+}
+
 // A viscoelastic contact closes between two samples: its ledger ends at (0, c xi'), the dashpot at
 // the closing rate, which is minus the separation speed: a tensile force c e_n v, for a wall as
 // for a grain pair. (The rate is the predicted one; it differs from the final velocity by the

@@ -568,3 +568,24 @@ BOOST_AUTO_TEST_CASE(pournin_unloads_along_the_chord_when_the_knee_is_negative) 
   BOOST_CHECK_EQUAL(s.clamped_chord, 1);
   BOOST_CHECK_CLOSE_FRACTION(s.ledger.work_returned - returned, 0.5 * fr * xr, 1e-12);
 }
+
+// The exact work along a piecewise-linear path (models/piecewise.hpp, every ledger of Walton and
+// the paper's model): f(x) = |x - 1| + |x - 2| against its integrals by hand, both ways and with
+// the kinks in either order; a kink outside or not finite changes nothing.
+// A single step of a law rarely crosses two kinks, so the random paths above seldom exercise the
+// ordering; this does, in both directions.
+BOOST_AUTO_TEST_CASE(piecewise_work_with_kinks_in_any_order) {
+  auto f = [](double x) { return std::abs(x - 1) + std::abs(x - 2); };
+  // On [0, 1]: 3 - 2x, integral 2; on [1, 2]: 1, integral 1; on [2, 3]: 2x - 3, integral 2.
+  const double whole = 5.0, part = 0.75 + 1 + 0.75;  // [0.5, 2.5]: f runs 2 -> 1, 1, 1 -> 2
+  for (const std::array<double, 2>& k : {std::array<double, 2>{1, 2}, std::array<double, 2>{2, 1}}) {
+    BOOST_CHECK_CLOSE_FRACTION(integrate_linear_pieces(f, 0.0, 3.0, k), whole, 1e-15);
+    BOOST_CHECK_CLOSE_FRACTION(integrate_linear_pieces(f, 3.0, 0.0, k), -whole, 1e-15);
+    BOOST_CHECK_CLOSE_FRACTION(integrate_linear_pieces(f, 0.5, 2.5, k), part, 1e-15);
+    BOOST_CHECK_CLOSE_FRACTION(integrate_linear_pieces(f, 2.5, 0.5, k), -part, 1e-15);
+  }
+  const std::array<double, 4> extra{2.0, std::nan(""), 1.0, 7.0};  // one outside, one not finite
+  BOOST_CHECK_CLOSE_FRACTION(integrate_linear_pieces(f, 3.0, 0.0, extra), -whole, 1e-15);
+  BOOST_CHECK_CLOSE_FRACTION(integrate_linear_pieces(f, 1.0, 3.0, std::array<double, 2>{1, 2}), 1 + 2.0, 1e-15);
+  BOOST_CHECK_EQUAL(integrate_linear_pieces(f, 2.0, 2.0, std::array<double, 2>{1, 2}), 0.0);
+}
