@@ -130,9 +130,11 @@ struct PourninPath {
   // c.k2a_max the line keeps its start (xi, phi) and takes the capped slope down to 2b: its knee
   // (k_max xi - phi)/(k_max - k2b) lies lower, so the unloading gives back more than T (less
   // is dissipated; the gross reading's R carries the excess like a drop's). That area must not
-  // exceed E, what the contact holds now (after reloads it can: the chord's phi xi / 2 may be
-  // more than E); then the contact drops to 2b instead, which gives back k2b xi^2 / 2 <= E and
-  // asks no stiffness of the step (a jump). The scenes set the cap from their step
+  // exceed E, what the contact holds now; where it would, the contact drops to 2b instead,
+  // which gives back k2b xi^2 / 2 <= E and asks no stiffness of the step (a jump). With one cap
+  // along a contact this happens only at round-off (the capped line, at least as steep as
+  // k(1) and as every earlier capped 2a, lies on or below the path already taken; at the floor
+  // k(1) it retraces a reload exactly): the test keeps E >= 0 exactly rather than to -1e-15. The scenes set the cap from their step
   // (src/integrator.hpp, cap_unloading_slope); at their allowed steps it lies 36x above the
   // single contact's slope, and no run of ours at an allowed step has reached it.
   static Unloading plan(const Coeffs& c, double xi, double phi, double T,

@@ -222,13 +222,15 @@ BOOST_AUTO_TEST_CASE_TEMPLATE(coulomb_sliding_impulse, Model, HysteresisModels) 
 // target:
 //   Walton and the paper's model: at most 1.0 % (the elastic limit e = 1); we allow 1.2 %;
 //   viscoelastic: first order (its dashpot jumps, -ln(e)(1 + e) dt/t_c), 1.0 % at e_n = 1 and
-//   up to 9.8 % at e_n = 0.5; we allow 1.25 times what is measured, per e_n (the table; e_n =
-//   0.1, 0.3, 0.7 and e_t = 0.7 re-measured at 6.7, 8.2, 5.7 and 10.0 % once the limit became
-//   this scheme's, test_stability: the allowed step is smaller, but where the events fall moved).
+//   up to 8.2 % at e_n = 0.3; we allow 1.25 times what is measured, per e_n (the table; measured
+//   6.7, 8.2, 7.5, 5.7, 2.3, 0.99 % at e_n = 0.1 ... 1 with the limit of this scheme,
+//   test_stability; e_n = 0.5 and the tangential rows were still 1.25 x the errors of the old
+//   limit, e_n = 0.9 sat at 1.001 x its measured 2.297 %: all now 1.25 x).
 // The tangential guard likewise, on sticky wall impacts with e_t < e_n = 0.9, where the
-// tangential branch is the stiffer one: Walton within 0.9 % (allowed 1.2 %), viscoelastic up to
-// 17 % (table); the paper's model against its derived e_t (pournin_tangential_restitution) at
-// e_t = 0.3, alpha_t = 0.08, where 2a is eight times stiffer tangentially: 0.0018 (allowed 0.0025).
+// tangential branch is the stiffer one: Walton within 0.9 % (allowed 1.2 %), viscoelastic 6.9,
+// 8.3, 9.6, 10.0 % at e_t = 0.1, 0.3, 0.5, 0.7 (allowed 1.25 times each; the textbook central-
+// difference limit, 23 - 56 % above this scheme's, gives 17, 12, 13 % and must fail here); the
+// paper's model against its derived e_t (pournin_tangential_restitution) at e_t = 0.3, alpha_t = 0.08, where 2a is eight times stiffer tangentially: 0.0018 (allowed 0.0025).
 // A limit computed from a softer branch (Walton's k(1), the paper's k(1) without 2a, the
 // viscoelastic one without its damping correction or without the tangential direction) lets
 // through steps with errors of 3 % to 200 %.
@@ -251,7 +253,7 @@ using ThreeModels = std::tuple<Viscoelastic, Walton, Pournin>;
 BOOST_AUTO_TEST_CASE_TEMPLATE(allowed_step_error, Model, ThreeModels) {
   const bool visco = std::is_same_v<Model, Viscoelastic>;
   const std::vector<std::pair<double, double>> normal_bound{  // viscoelastic: e_n, relative error
-      {0.1, 0.084}, {0.3, 0.103}, {0.5, 0.123}, {0.7, 0.071}, {0.9, 0.023}, {1.0, 0.0124}};
+      {0.1, 0.084}, {0.3, 0.103}, {0.5, 0.094}, {0.7, 0.071}, {0.9, 0.029}, {1.0, 0.0124}};
   for (const auto& [e, visco_bound] : normal_bound)
     for (double a_frac : {0.1, 0.5, 1.0}) {
       if (!std::is_same_v<Model, Pournin> && a_frac != 0.5) continue;
@@ -276,7 +278,7 @@ BOOST_AUTO_TEST_CASE_TEMPLATE(allowed_step_error, Model, ThreeModels) {
     BOOST_TEST_MESSAGE("pournin e_t = 0.3, alpha_t = 0.08: e_t error " << err << " (predicted " << predicted << ")");
     BOOST_CHECK_LE(err, 0.0025);
   } else {
-    const std::vector<std::pair<double, double>> tangential_bound{{0.1, 0.214}, {0.3, 0.155}, {0.5, 0.164}, {0.7, 0.125}};
+    const std::vector<std::pair<double, double>> tangential_bound{{0.1, 0.087}, {0.3, 0.104}, {0.5, 0.120}, {0.7, 0.125}};
     for (const auto& [e_t, visco_bound] : tangential_bound) {
       collision::Config c = config(1.0, true, 35, visco ? inf : 1e3);
       c.spec.e_t = e_t;

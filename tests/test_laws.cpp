@@ -204,11 +204,12 @@ BOOST_AUTO_TEST_CASE(pournin_cap_of_the_2a_slope) {
   BOOST_CHECK_CLOSE_FRACTION(1 - (1 - alpha) * (own - 1) / (own - alpha), e2, 1e-12);
 }
 
-// The cap never makes energy: after reloads the capped line's area can exceed what the contact
-// holds (the chord's phi xi / 2 > E), and the law drops to 2b instead. Random walks of the
-// overlap (reversals at random, both readings, caps from 0.5 k1 to 4 k1), checked at every step:
-// E = W - R >= 0 (the contact never gave back more than it was given) and at the end, back at
-// 0, work returned <= work in. Without the E test in plan() E goes negative within the walks.
+// The cap never makes energy. Random walks of the overlap (reversals at random, both readings,
+// caps from 0.5 k1 to 4 k1), checked at every step: E = W - R >= 0 (the contact never gave back
+// more than it was given) and at the end, back at 0, work returned <= work in. (plan()'s E test
+// fires 24,000 times in these walks at the floor k1, where the capped line retraces a reload;
+// without it E reaches -9e-16 of the loading energy there, round-off, within the -1e-12 allowed:
+// the mutation list counts that test as equivalent, with the argument in plan().)
 template <class Law>
 void walk_with_cap(double kappa, unsigned seed, int& capped, double& worst) {
   const double k1 = 1e5, e2 = 0.81, alpha = 0.405;

@@ -17,7 +17,8 @@ v(t) + dt a(t), second order. The lag acts as an added mass -c dt/2 in the conta
 checked to 2 %; e_n and e_t then differ by the added mass inside the contact plus the earlier
 release, which changes where the release falls in its step: together 0.015 dt/t_c at e = 0.9
 (measured 0.011 .. 0.015 dt/t_c over dt = t_c/100 .. t_c/800). Checked: |difference| <= 0.02
-dt/t_c, and first order (halving dt halves it: ratio 0.4 .. 0.6).
+dt/t_c, and first order (halving dt halves it: ratio 0.4 .. 0.6). The normal ledger's
+dissipated energy, closed contact included, likewise within 0.02 dt/t_c of the work in.
 
 Pair collisions also run on 2 MPI ranks with each grain on its own rank (the contact is made
 between an owned grain and a ghost): results must equal the 1-rank run to the same 1e-10.
@@ -86,6 +87,13 @@ for label, kw, ranks in [("pair", dict(angle=0.0), (1, 2)), ("wall", dict(angle=
             diffs[(label, key, ratio)] = d
             L.check(abs(d) <= bound * dt / tc, "viscoelastic %s dt = t_c/%d: %s(LAMMPS) - %s(ours) = %.3e = %.4f dt/t_c, "
                     "|.| <= %.2f dt/t_c" % (label, ratio, key, key, d, d * tc / dt, bound))
+        # The ledgers, closed contact included (its last piece ends at the closing rate): the
+        # dissipated share 1 - e_n^2 moves by 2 e_n times e_n's difference, <= 0.027 dt/t_c;
+        # measured 0.0046 (t_c/200) and 0.0068 (t_c/400) dt/t_c of the work in, pair and wall.
+        # A closing rate of the wrong sign moves it by 0.10 dt/t_c.
+        d = (m[1]["normal_dissipated"] - nat["normal_dissipated"]) / nat["normal_work_in"]
+        L.check(abs(d) <= bound * dt / tc, "viscoelastic %s dt = t_c/%d: dissipated(LAMMPS) - dissipated(ours) = %.3e of "
+                "the work in = %.4f dt/t_c, |.| <= %.2f dt/t_c" % (label, ratio, d, d * tc / dt, bound))
         if 2 in m:
             same = all(abs(m[2][k] - m[1][k]) <= 1e-10 * max(abs(m[1][k]), 1e-300) for k in m[1])
             L.check(same, "viscoelastic %s on 2 ranks equals 1 rank to 1e-10" % label)
