@@ -230,7 +230,8 @@ BOOST_AUTO_TEST_CASE_TEMPLATE(coulomb_sliding_impulse, Model, HysteresisModels) 
 // tangential branch is the stiffer one: Walton within 0.9 % (allowed 1.2 %), viscoelastic 6.9,
 // 8.3, 9.6, 10.0 % at e_t = 0.1, 0.3, 0.5, 0.7 (allowed 1.25 times each; the textbook central-
 // difference limit, 23 - 56 % above this scheme's, gives 17, 12, 13 % and must fail here); the
-// paper's model against its derived e_t (pournin_tangential_restitution) at e_t = 0.3, alpha_t = 0.08, where 2a is eight times stiffer tangentially: 0.0018 (allowed 0.0025).
+// paper's model against its derived e_t (pournin_tangential_restitution) at e_t = 0.3,
+// alpha_t = 0.08, where 2a is eight times stiffer tangentially: 0.0018 (allowed 0.0025).
 // A limit computed from a softer branch (Walton's k(1), the paper's k(1) without 2a, the
 // viscoelastic one without its damping correction or without the tangential direction) lets
 // through steps with errors of 3 % to 200 %.
