@@ -450,6 +450,22 @@ BOOST_AUTO_TEST_CASE(no_friction_while_the_normal_force_is_tensile) {
 // (the paper's model: its derived duration), which depends on m_eff of Eq. (19), not seen with
 // equal grains: the samples in contact span it to within two steps.
 struct PairScene : SceneTraits {};
+// The two unequal grains (radii 4 and 7 mm, masses 1:5.4), closing at 0.3 m/s, angle_deg off
+// their line of centres dir, touching between two samples 0.3 t_c after the start.
+namespace unequal {
+constexpr double R1 = 0.004, R2 = 0.007, m1 = 2e-3;
+const double m2 = m1 * std::pow(R2 / R1, 3);
+const Vec3 dir = Vec3(1, 0.3, -0.2).normalized();
+template <class Sim>
+void add(Sim& sim, double angle_deg, double t_c, double dt, const Vec3& w1 = Vec3::Zero(), const Vec3& w2 = Vec3::Zero()) {
+  const double th = angle_deg * pi / 180, v = 0.3;
+  const Vec3 side = dir.cross(Vec3::UnitZ()).normalized();
+  const Vec3 v_rel = -v * (std::cos(th) * dir + std::sin(th) * side);  // grain 2 relative to 1
+  const Vec3 x2 = (R1 + R2) * dir - (0.3 * t_c + 0.37 * dt) * v_rel;
+  sim.particles.add(Vec3::Zero(), R1, m1, -m2 / (m1 + m2) * v_rel, w1);
+  sim.particles.add(x2, R2, m2, m1 / (m1 + m2) * v_rel, w2);
+}
+}  // namespace unequal
 template <class Model>
 void unequal_pair(double angle_deg, bool spin) {
   ContactSpec s;
@@ -457,14 +473,9 @@ void unequal_pair(double angle_deg, bool spin) {
   const auto p = Model::Params::calibrate(s);
   const double dt = s.t_c / 200;
   Simulator<Model, PairScene> sim(p, dt);
-  const double R1 = 0.004, R2 = 0.007, m1 = 2e-3, m2 = m1 * std::pow(R2 / R1, 3);
-  const Vec3 dir = Vec3(1, 0.3, -0.2).normalized();
-  const double th = angle_deg * pi / 180, v = 0.3;
-  const Vec3 side = dir.cross(Vec3::UnitZ()).normalized();
-  const Vec3 v_rel = -v * (std::cos(th) * dir + std::sin(th) * side);  // grain 2 relative to 1
-  const Vec3 x2 = (R1 + R2) * dir - (0.3 * s.t_c + 0.37 * dt) * v_rel;  // touches between samples
-  sim.particles.add(Vec3::Zero(), R1, m1, -m2 / (m1 + m2) * v_rel, spin ? Vec3(50, -20, 10) : Vec3::Zero());
-  sim.particles.add(x2, R2, m2, m1 / (m1 + m2) * v_rel, spin ? Vec3(-5, 30, 40) : Vec3::Zero());
+  using namespace unequal;
+  const double v = 0.3;
+  add(sim, angle_deg, s.t_c, dt, spin ? Vec3(50, -20, 10) : Vec3::Zero(), spin ? Vec3(-5, 30, 40) : Vec3::Zero());
   auto momentum = [&] { return Vec3(m1 * sim.particles.v[0] + m2 * sim.particles.v[1]); };
   auto angular = [&] {
     Vec3 L = Vec3::Zero();
@@ -518,14 +529,8 @@ BOOST_AUTO_TEST_CASE(unequal_pair_tangential_restitution) {
   const auto p = Viscoelastic::Params::calibrate(s);
   const double h = 1.0 / 400, dt = h * s.t_c;
   Simulator<Viscoelastic, PairScene> sim(p, dt);
-  const double R1 = 0.004, R2 = 0.007, m1 = 2e-3, m2 = m1 * std::pow(R2 / R1, 3);
-  const Vec3 dir = Vec3(1, 0.3, -0.2).normalized();
-  const Vec3 side = dir.cross(Vec3::UnitZ()).normalized();
-  const double th = 5 * pi / 180, v = 0.3;
-  const Vec3 v_rel = -v * (std::cos(th) * dir + std::sin(th) * side);
-  const Vec3 x2 = (R1 + R2) * dir - (0.3 * s.t_c + 0.37 * dt) * v_rel;
-  sim.particles.add(Vec3::Zero(), R1, m1, -m2 / (m1 + m2) * v_rel, Vec3::Zero());
-  sim.particles.add(x2, R2, m2, m1 / (m1 + m2) * v_rel, Vec3::Zero());
+  using namespace unequal;
+  add(sim, 5, s.t_c, dt);
   auto vc = [&](const Vec3& u) {
     const Particles& q = sim.particles;
     return contact_velocity(u, q.v[0], q.v[1], q.w[0], q.w[1], R1, R2);

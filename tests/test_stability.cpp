@@ -380,18 +380,16 @@ BOOST_AUTO_TEST_CASE(scene_load_of_a_column_with_steep_unloadings) {
 // The 2a cap of the scenes (src/integrator.hpp, cap_unloading_slope): the steepest unloading
 // slope whose mode, with `contacts` such contacts loading one grain, the step still takes at
 // omega sqrt(contacts) dt = 2 cap_fraction, 0.9 of velocity Verlet's limit 2. Checked on the
-// mode itself, per unit effective mass, for loads from a single contact to the 14 of the bound,
-// both directions (the stiffer of k1n and k1t sets it).
+// mode itself, per unit effective mass, for loads from a single contact to the 14 of the bound
+// (Eq. 28 gives k1n = k1t, so one direction stands for both).
 BOOST_AUTO_TEST_CASE(cap_of_the_2a_slope_at_the_scene_load) {
-  for (double e_t : {0.9, 0.5}) {
-    const auto p = Pournin::Params::calibrate(ContactSpec{0.9, e_t, 1e-4, 0.5, 0.405, 0.2});
-    for (double contacts : {1.0, 2.0, 9.5, 14.0})
-      for (double dt : {1e-6, 4e-6}) {
-        auto q = p;
-        cap_unloading_slope(q, dt, contacts);
-        const double k_cap = q.k2a_cap * std::max(q.k1n, q.k1t);
-        BOOST_TEST_INFO("e_t " << e_t << ", " << contacts << " contacts, dt " << dt);
-        BOOST_CHECK_CLOSE_FRACTION(std::sqrt(k_cap * contacts) * dt, 2 * 0.9, 1e-12);
-      }
-  }
+  const auto p = Pournin::Params::calibrate(ContactSpec{0.9, 0.5, 1e-4, 0.5, 0.405, 0.2});
+  for (double contacts : {1.0, 2.0, 9.5, 14.0})
+    for (double dt : {1e-6, 4e-6}) {
+      auto q = p;
+      cap_unloading_slope(q, dt, contacts);
+      const double k_cap = q.k2a_cap * std::max(q.k1n, q.k1t);
+      BOOST_TEST_INFO(contacts << " contacts, dt " << dt);
+      BOOST_CHECK_CLOSE_FRACTION(std::sqrt(k_cap * contacts) * dt, 2 * 0.9, 1e-12);
+    }
 }
