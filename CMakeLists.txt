@@ -119,6 +119,10 @@ foreach(model ${DEM_MODELS})
   endforeach()
 endforeach()
 
+# Whether this machine's CPUs behave as separate cores (README, Performance).
+add_executable(benchmark-cores cases/benchmark/cores.cpp)
+target_link_libraries(benchmark-cores PRIVATE OpenMP::OpenMP_CXX)
+
 # The work-precision study's cost program (cases/accuracy): event-aware against plain velocity
 # Verlet, viscoelastic model, column and dense bed.
 add_executable(accuracy-cost cases/accuracy/cost.cpp)

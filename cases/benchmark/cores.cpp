@@ -1,0 +1,80 @@
+// benchmark-cores: do this machine's CPUs behave as separate cores? A speed-up from one to two
+// threads below 2 means something: either the threads share a core (SMT siblings share its
+// arithmetic units), or the program waits on memory, or its loop is unbalanced. This program
+// tells the first two apart. Each thread runs the same fixed work, first alone, then two at
+// once; the time per thread stays the same on separate cores.
+//   fma    16 independent multiply-add chains: the floating-point pipes, no memory
+//   sqrt   8 independent square-root chains: the divide / square-root unit (the contact loop
+//          has a square root and two divisions per slot)
+//   triad  z = x + a y + b z over 3 x 200 MB per thread: memory bandwidth
+// Example: build/bin/benchmark-cores (OMP_PROC_BIND=spread to pin the threads apart).
+#include <omp.h>
+
+#include <algorithm>
+#include <chrono>
+#include <cstdio>
+#include <vector>
+
+namespace {
+
+double seconds_since(std::chrono::steady_clock::time_point t0) {
+  return std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+}
+
+// m and c come from a volatile: the compiler cannot fold the chains away.
+double fma_chains(long n, double m, double c) {
+  double a[16];
+  for (int k = 0; k < 16; ++k) a[k] = 1.0 + k * 1e-9;
+  for (long i = 0; i < n; ++i)
+#pragma GCC unroll 16
+    for (int k = 0; k < 16; ++k) a[k] = a[k] * m + c;
+  double s = 0;
+  for (double x : a) s += x;
+  return s;
+}
+
+double sqrt_chains(long n) {
+  double a[8];
+  for (int k = 0; k < 8; ++k) a[k] = 2.0 + k;
+  for (long i = 0; i < n; ++i)
+#pragma GCC unroll 8
+    for (int k = 0; k < 8; ++k) a[k] = __builtin_sqrt(a[k] + 1.0);
+  double s = 0;
+  for (double x : a) s += x;
+  return s;
+}
+
+}  // namespace
+
+int main() {
+  volatile double mv = 0.999999999, cv = 1e-9;
+  const long n = 400000000;
+  const std::size_t m = 25000000;
+  std::printf("seconds per thread, the same work on each thread (separate cores: the same time for 1 and 2)\n");
+  for (int threads : {1, 2}) {
+    double sink = 0, fma = 0, sq = 0, triad = 0;
+    auto t0 = std::chrono::steady_clock::now();
+#pragma omp parallel num_threads(threads) reduction(+ : sink)
+    sink += fma_chains(n, mv, cv);
+    fma = seconds_since(t0);
+    t0 = std::chrono::steady_clock::now();
+#pragma omp parallel num_threads(threads) reduction(+ : sink)
+    sink += sqrt_chains(n / 8);
+    sq = seconds_since(t0);
+#pragma omp parallel num_threads(threads) reduction(+ : sink)
+    {
+      std::vector<double> x(m, 1.0), y(m, 2.0), z(m, 0.0);  // each thread its own, first touched by it
+#pragma omp barrier
+      const auto s0 = std::chrono::steady_clock::now();
+      for (int r = 0; r < 5; ++r)
+        for (std::size_t i = 0; i < m; ++i) z[i] = x[i] + 1.0001 * y[i] + 1e-9 * z[i];
+      const double t = seconds_since(s0);
+#pragma omp critical
+      triad = std::max(triad, t);
+      sink += z[m / 2];
+    }
+    std::printf("threads %d: fma %.3f s, sqrt %.3f s, triad %.3f s (%.1f GB/s per thread)   [%g]\n", threads, fma, sq,
+                triad, 5.0 * 4 * 8 * m / triad / 1e9, sink);
+  }
+  return 0;
+}
