@@ -6,6 +6,7 @@
 #define BOOST_TEST_MODULE robust_fuzz
 #include <boost/test/unit_test.hpp>
 
+#include <algorithm>
 #include <random>
 
 #include "robust_util.hpp"
@@ -66,16 +67,19 @@ BOOST_AUTO_TEST_CASE(mutated_command_lines_and_config_files) {
     a.insert(a.end(), {"--max-wall-seconds", "3", "--max-steps", "20000", "--out", "run" + std::to_string(k)});
     return a;
   };
+  auto attempt = [&](const std::vector<std::string>& args, int k, const std::string& what) {
+    const Outcome r = run("column-pournin", bounded(args, k), d, 30);
+    check(r, what, before, keep);
+    ++counts[std::clamp(r.status, 0, 4)];
+  };
   for (int k = 0; k < 70; ++k) {  // command lines: random tokens
     std::vector<std::string> a;
     for (std::size_t n = pick(6); n > 0; --n) a.push_back(random_token());
     const bool last_word = !a.empty() && a.back().rfind("--", 0) == 0;
     if (last_word) a.push_back("1");  // else the limits would become its value
-    const Outcome r = run("column-pournin", bounded(a, k), d, 30);
     std::string s;
     for (auto& x : a) s += "[" + x + "] ";
-    check(r, "command line " + s, before, keep);
-    ++counts[std::min(r.status, 4) < 0 ? 0 : std::min(r.status, 4)];
+    attempt(a, k, "command line " + s);
   }
   for (int k = 0; k < 70; ++k) {  // config files: the resolved config, mutated
     std::string text = base;
@@ -91,9 +95,7 @@ BOOST_AUTO_TEST_CASE(mutated_command_lines_and_config_files) {
     }
     const std::string name = "m" + std::to_string(k) + ".ini";
     std::ofstream(d / name, std::ios::binary) << text;
-    const Outcome r = run("column-pournin", bounded({"--config", name}, 1000 + k), d, 30);
-    check(r, "config file " + name + ":\n" + text, before, keep);
-    ++counts[std::min(r.status, 4) < 0 ? 0 : std::min(r.status, 4)];
+    attempt({"--config", name}, 1000 + k, "config file " + name + ":\n" + text);
   }
   BOOST_TEST_MESSAGE("command lines and config files: " << counts[0] << " ran, " << counts[2] << " refused, "
                                                         << counts[3] << " failed, " << counts[4] << " hit a limit");
