@@ -453,14 +453,14 @@ struct PairScene : SceneTraits {};
 // The two unequal grains (radii 4 and 7 mm, masses 1:5.4), closing at 0.3 m/s, angle_deg off
 // their line of centres dir, touching between two samples 0.3 t_c after the start.
 namespace unequal {
-constexpr double R1 = 0.004, R2 = 0.007, m1 = 2e-3;
+constexpr double R1 = 0.004, R2 = 0.007, m1 = 2e-3, speed = 0.3;
 const double m2 = m1 * std::pow(R2 / R1, 3);
 const Vec3 dir = Vec3(1, 0.3, -0.2).normalized();
 template <class Sim>
 void add(Sim& sim, double angle_deg, double t_c, double dt, const Vec3& w1 = Vec3::Zero(), const Vec3& w2 = Vec3::Zero()) {
-  const double th = angle_deg * pi / 180, v = 0.3;
+  const double th = angle_deg * pi / 180;
   const Vec3 side = dir.cross(Vec3::UnitZ()).normalized();
-  const Vec3 v_rel = -v * (std::cos(th) * dir + std::sin(th) * side);  // grain 2 relative to 1
+  const Vec3 v_rel = -speed * (std::cos(th) * dir + std::sin(th) * side);  // grain 2 relative to 1
   const Vec3 x2 = (R1 + R2) * dir - (0.3 * t_c + 0.37 * dt) * v_rel;
   sim.particles.add(Vec3::Zero(), R1, m1, -m2 / (m1 + m2) * v_rel, w1);
   sim.particles.add(x2, R2, m2, m1 / (m1 + m2) * v_rel, w2);
@@ -474,7 +474,6 @@ void unequal_pair(double angle_deg, bool spin) {
   const double dt = s.t_c / 200;
   Simulator<Model, PairScene> sim(p, dt);
   using namespace unequal;
-  const double v = 0.3;
   add(sim, angle_deg, s.t_c, dt, spin ? Vec3(50, -20, 10) : Vec3::Zero(), spin ? Vec3(-5, 30, 40) : Vec3::Zero());
   auto momentum = [&] { return Vec3(m1 * sim.particles.v[0] + m2 * sim.particles.v[1]); };
   auto angular = [&] {
@@ -496,9 +495,9 @@ void unequal_pair(double angle_deg, bool spin) {
     if (t_first > 0 && sim.pair_contacts().empty()) break;
   }
   BOOST_REQUIRE(t_first > 0 && sim.pair_contacts().empty());
-  const double Lscale = m2 * (R1 + R2) * v + sim.particles.I[1] * 40;
+  const double Lscale = m2 * (R1 + R2) * speed + sim.particles.I[1] * 40;
   BOOST_TEST_INFO(Model::name << " at " << angle_deg << " degrees");
-  BOOST_CHECK_SMALL((momentum() - P0).norm(), 1e-14 * m2 * v);
+  BOOST_CHECK_SMALL((momentum() - P0).norm(), 1e-14 * m2 * speed);
   BOOST_CHECK_SMALL((angular() - L0 + dt * G).norm(), 1e-12 * Lscale);
   BOOST_CHECK_GT((dt * G).norm(), 0.0);
   double t_c = s.t_c;
