@@ -157,9 +157,12 @@ struct PourninPath {
     return {phi, k2a, xx, 0, 0};
   }
 
-  static double force_at(const Coeffs& c, const State& s, double x) {
-    if (!s.unloading) return s.fr + c.k1 * (x - s.xr);
-    return std::max(s.fr + s.k2a * (x - s.xr), c.k2b * x);  // 2a, then 2b below the knee
+  // Both lines, then a select: in a settled bed about half the contacts unload at any time, in
+  // no pattern a branch predictor can learn, so a jump here would be mispredicted half the time.
+  DEM_HOT static double force_at(const Coeffs& c, const State& s, double x) {
+    const double loading = s.fr + c.k1 * (x - s.xr);
+    const double unloading = std::max(s.fr + s.k2a * (x - s.xr), c.k2b * x);  // 2a, then 2b below the knee
+    return s.unloading ? unloading : loading;
   }
 
   // Energy the unloading described by s gives back from x down to the origin.
@@ -218,16 +221,19 @@ struct PourninPath {
 
   DEM_HOT static double advance(const Coeffs& c, State& s, double x) {
     const bool up = x > s.xi, down = x < s.xi;
-    if (down && !s.unloading) {
+    // A reversal is rare (about 3 % of the calls on the benchmark bed): one well-predicted test
+    // (a select, then a jump), rather than two on the unpredictable s.unloading.
+    if (s.unloading ? up : down) [[unlikely]] {
       if constexpr (Bookkeeping) ++s.reversals;
-      begin_unloading(c, s);
-    } else if (up && s.unloading) {  // reloading at slope k(1) from where we are
-      if constexpr (Bookkeeping) ++s.reversals;
-      const double phi = last_force(c, s);
-      close_branch(c, s);
-      s.unloading = false;
-      s.xr = s.xi;
-      s.fr = phi;
+      if (down) {
+        begin_unloading(c, s);
+      } else {  // reloading at slope k(1) from where we are
+        const double phi = last_force(c, s);
+        close_branch(c, s);
+        s.unloading = false;
+        s.xr = s.xi;
+        s.fr = phi;
+      }
     }
     double phi;
     if constexpr (Bookkeeping) {
@@ -242,8 +248,9 @@ struct PourninPath {
       s.xi = x;
       phi = force_at(c, s, x);
     }
-    if (s.unloading) s.branch = x > s.xx ? Branch::unloading : Branch::final_elastic;
-    else s.branch = s.xr == 0.0 && s.fr == 0.0 ? Branch::loading : Branch::reloading;
+    const Branch down_branch = x > s.xx ? Branch::unloading : Branch::final_elastic;
+    const Branch up_branch = (s.xr == 0.0) & (s.fr == 0.0) ? Branch::loading : Branch::reloading;
+    s.branch = s.unloading ? down_branch : up_branch;
     return phi;
   }
 

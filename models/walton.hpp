@@ -44,23 +44,25 @@ struct WaltonLawT {
   };
   using State = std::conditional_t<Bookkeeping, Book, Path>;
 
-  static double line(const Coeffs& c, const State& s, double x) { return s.af + c.k2 * (x - s.ax); }
+  DEM_HOT static double line(const Coeffs& c, const State& s, double x) { return s.af + c.k2 * (x - s.ax); }
 
-  static double force_at(const Coeffs& c, const State& s, double x) {
+  // Both branches, then a select: in a settled bed about half the contacts unload at any time,
+  // in no pattern a branch predictor can learn.
+  DEM_HOT static double force_at(const Coeffs& c, const State& s, double x) {
     const double l = line(c, s, x);
-    return s.unloading ? std::max(l, 0.0) : std::max(0.0, std::min(l, c.k1 * x));  // Eq. (12)
+    const double unloading = std::max(l, 0.0), loading = std::max(0.0, std::min(l, c.k1 * x));
+    return s.unloading ? unloading : loading;  // Eq. (12)
   }
 
   // Move the path to overlap x (one monotone piece), return the force there.
-  static double advance(const Coeffs& c, State& s, double x) {
+  DEM_HOT static double advance(const Coeffs& c, State& s, double x) {
     const bool up = x > s.xi, down = x < s.xi;
-    if (down && !s.unloading) {
-      s.unloading = true;
+    // A reversal is rare: one well-predicted test (a select, then a jump), rather than two on the
+    // unpredictable s.unloading.
+    if (s.unloading ? up : down) [[unlikely]] {
       if constexpr (Bookkeeping) ++s.reversals;
-      if (s.phi > 0.0) { s.ax = s.xi; s.af = s.phi; }
-    } else if (up && s.unloading) {
-      s.unloading = false;
-      if constexpr (Bookkeeping) ++s.reversals;
+      if (down && s.phi > 0.0) { s.ax = s.xi; s.af = s.phi; }
+      s.unloading = down;
     }
     if constexpr (Bookkeeping) {
       const double nan = std::numeric_limits<double>::quiet_NaN();
@@ -74,9 +76,9 @@ struct WaltonLawT {
     s.xi = x;
     s.phi = force_at(c, s, x);
     if constexpr (Bookkeeping) s.ledger.stored = 0.5 * s.phi * s.phi / c.k2;  // the elastic line down to zero force
-    if (s.phi <= 0.0) s.branch = Branch::force_free;
-    else if (s.unloading) s.branch = Branch::unloading;
-    else s.branch = line(c, s, x) < c.k1 * x ? Branch::reloading : Branch::loading;
+    const Branch up_branch = line(c, s, x) < c.k1 * x ? Branch::reloading : Branch::loading;
+    const Branch moving = s.unloading ? Branch::unloading : up_branch;
+    s.branch = s.phi <= 0.0 ? Branch::force_free : moving;
     return s.phi;
   }
 
