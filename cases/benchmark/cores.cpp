@@ -7,12 +7,16 @@
 //   sqrt   8 independent square-root chains: the divide / square-root unit (the contact loop
 //          has a square root and two divisions per slot)
 //   triad  z = x + a y + b z over 3 x 200 MB per thread: memory bandwidth
+//   chase  dependent reads in a random cycle over 0.5 .. 256 MB per thread: the latency of a
+//          read that misses (what a slot's partner data costs when the prefetch misses it)
 // Example: build/bin/benchmark-cores (OMP_PROC_BIND=spread to pin the threads apart).
 #include <omp.h>
 
 #include <algorithm>
 #include <chrono>
+#include <cstdint>
 #include <cstdio>
+#include <random>
 #include <vector>
 
 namespace {
@@ -42,6 +46,26 @@ double sqrt_chains(long n) {
   double s = 0;
   for (double x : a) s += x;
   return s;
+}
+
+// Nanoseconds per read of a chase through one random cycle over `bytes` (64-byte records, one
+// cache line each, so that every read is a new line).
+double chase_ns(std::size_t bytes, std::uint32_t seed) {
+  struct alignas(64) Line { std::uint32_t next; };
+  const std::size_t n = std::max<std::size_t>(bytes / sizeof(Line), 2);
+  std::vector<std::uint32_t> order(n);
+  for (std::size_t k = 0; k < n; ++k) order[k] = static_cast<std::uint32_t>(k);
+  std::mt19937 g(seed);
+  std::shuffle(order.begin(), order.end(), g);
+  std::vector<Line> line(n);
+  for (std::size_t k = 0; k < n; ++k) line[order[k]].next = order[(k + 1) % n];
+  const std::size_t reads = 20000000;
+  std::uint32_t at = order[0];
+  for (std::size_t k = 0; k < std::min(n, reads); ++k) at = line[at].next;  // warm: one lap at most
+  const auto t0 = std::chrono::steady_clock::now();
+  for (std::size_t k = 0; k < reads; ++k) at = line[at].next;
+  const double t = seconds_since(t0);
+  return at == 0xffffffffu ? -1.0 : 1e9 * t / reads;
 }
 
 }  // namespace
@@ -75,6 +99,19 @@ int main() {
     }
     std::printf("threads %d: fma %.3f s, sqrt %.3f s, triad %.3f s (%.1f GB/s per thread)   [%g]\n", threads, fma, sq,
                 triad, 5.0 * 4 * 8 * m / triad / 1e9, sink);
+  }
+  std::printf("latency of dependent random reads, ns per read (per thread; 1 thread, then 2 at once)\n");
+  for (double mb : {0.5, 4.0, 16.0, 64.0, 256.0}) {
+    double ns[2] = {0, 0};
+    for (int threads : {1, 2}) {
+#pragma omp parallel num_threads(threads)
+      {
+        const double t = chase_ns(static_cast<std::size_t>(mb * 1e6), 7u + omp_get_thread_num());
+#pragma omp critical
+        ns[threads - 1] = std::max(ns[threads - 1], t);
+      }
+    }
+    std::printf("  %6.1f MB: %6.1f ns alone, %6.1f ns side by side\n", mb, ns[0], ns[1]);
   }
   return 0;
 }
