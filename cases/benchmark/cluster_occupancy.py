@@ -3,7 +3,7 @@
 
   /usr/bin/python3 cases/benchmark/cluster_occupancy.py [bed.data]   (numpy: Debian python3-numpy)
 
-Grains sorted along a Morton curve (as the engine re-sorts them), grouped in clusters of C
+Grains sorted along a Morton curve (the engine orders its cells along one), grouped in clusters of C
 consecutive grains; a cluster pair is listed when any of its grain pairs is a candidate
 (distance < reach + skin, skin 0.1 d as in the benchmark; periodic in x and y). A SIMD kernel
 over cluster pairs evaluates C x C lanes per listed pair (C (C - 1) / 2 within a cluster);
@@ -52,7 +52,7 @@ nx, ny = max(1, int(Lx // reach_max)), max(1, int(Ly // reach_max))
 cells = defaultdict(list)
 for i in range(n):
     cells[(int((x[i, 0] - box["x"][0]) / (Lx / nx)) % nx, int((x[i, 1] - box["y"][0]) / (Ly / ny)) % ny,
-           int(np.floor(x[i, 2] / reach_max)))].append(i)
+           int(np.floor((x[i, 2] - box["z"][0]) / reach_max)))].append(i)
 cand, cont = [], []
 for (cx, cy, cz), members in cells.items():
     seen = set()
