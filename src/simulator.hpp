@@ -49,30 +49,65 @@
 #define DEM_PREFETCH 16
 #endif
 
+// The per-row and per-grain loop bodies are inlined into their loop (GCC 12 leaves them as a
+// call per row or grain, each reloading its captures: about 70 instructions a row), and that
+// loop is compiled once, as a function both the one-thread and the threaded path call. Two
+// inlined copies could be optimised apart (a*b + c contracted to an FMA in one, not in the
+// other), and bit-for-bit equality across thread counts relies on the same machine code
+// running for every index (README, Performance).
+#if defined(__GNUC__)
+#define DEM_INLINED __attribute__((always_inline))
+#define DEM_ONE_COPY __attribute__((noinline))
+#else
+#define DEM_INLINED
+#define DEM_ONE_COPY
+#endif
+
 namespace dem {
 
 // body(k) for k in [0, n), over the OpenMP threads in contiguous blocks when n is large enough
 // to pay for it (entering a parallel region, even a disabled one, costs microseconds).
+// Thread t of T takes [n t / T, n (t + 1) / T).
 template <class Body>
 inline void for_each_index(long n, long threshold, Body&& body) {
+  auto range = [&](long first, long last) DEM_ONE_COPY {
+    for (long k = first; k < last; ++k) body(k);
+  };
+#ifdef _OPENMP
   if (n > threshold) {
-#pragma omp parallel for schedule(static)
-    for (long k = 0; k < n; ++k) body(k);
-  } else {
-    for (long k = 0; k < n; ++k) body(k);
+#pragma omp parallel
+    {
+      const long t = omp_get_thread_num(), T = omp_get_num_threads();
+      range(n * t / T, n * (t + 1) / T);
+    }
+    return;
   }
+#endif
+  range(0, n);
+  (void)threshold;
 }
 
 // The largest body(k) for k in [0, n) (>= 0), threaded like for_each_index.
 template <class Body>
 inline double max_over_index(long n, long threshold, Body&& body) {
+  auto range = [&](long first, long last) DEM_ONE_COPY {
+    double worst = 0;
+    for (long k = first; k < last; ++k) worst = std::max(worst, body(k));
+    return worst;
+  };
   double worst = 0;
+#ifdef _OPENMP
   if (n > threshold) {
-#pragma omp parallel for schedule(static) reduction(max : worst)
-    for (long k = 0; k < n; ++k) worst = std::max(worst, body(k));
-  } else {
-    for (long k = 0; k < n; ++k) worst = std::max(worst, body(k));
+#pragma omp parallel reduction(max : worst)
+    {
+      const long t = omp_get_thread_num(), T = omp_get_num_threads();
+      worst = range(n * t / T, n * (t + 1) / T);
+    }
+    return worst;
   }
+#endif
+  worst = range(0, n);
+  (void)threshold;
   return worst;
 }
 
@@ -490,7 +525,7 @@ class Simulator {
       Particles& p = particles;
       const long n = static_cast<long>(p.size());
       const double hk = 0.5 * h;
-      auto body = [&](long k) {
+      auto body = [&](long k) DEM_INLINED {
         const double a = hk * p.inv_m[k];
         p.v[k] += a * p.f[k];
         if constexpr (rotation) p.w[k] += (hk * p.inv_I[k]) * p.t[k];
@@ -883,7 +918,7 @@ class Simulator {
     }
     const Params& prm = Wall ? wall_params : params;
     const std::uint32_t n_slots = static_cast<std::uint32_t>(T.slots());
-    auto row = [&](long i, std::vector<Record>& mine, std::uint64_t& worst) {
+    auto row = [&](long i, std::vector<Record>& mine, std::uint64_t& worst) DEM_INLINED {
       Vec3 own_f = Vec3::Zero(), own_arm = Vec3::Zero();
       // The slot's force f (on j) to the two grains: the row's sum, the partner's column.
       auto give = [&](std::uint32_t e, std::uint32_t j, const Vec3& f, const Vec3& u) {
@@ -991,6 +1026,9 @@ class Simulator {
         if constexpr (rotation && tangential) own_arm_of[i] = own_arm;
       }
     };
+    auto rows = [&](long lo, long hi, std::vector<Record>& mine, std::uint64_t& worst) DEM_ONE_COPY {
+      for (long i = lo; i < hi; ++i) row(i, mine, worst);
+    };
     closed_parts_.resize(std::max<std::size_t>(closed_parts_.size(), nt));
     for (auto& part : closed_parts_) part.clear();
 #ifdef _OPENMP
@@ -1005,13 +1043,13 @@ class Simulator {
         for (int b = t; b < nt; b += T_) {
           const long lo = static_cast<long>(Wall ? block_begin(n, b, nt) : pair_block_[b]);
           const long hi = static_cast<long>(Wall ? block_begin(n, b + 1, nt) : pair_block_[b + 1]);
-          for (long i = lo; i < hi; ++i) row(i, closed_parts_[b], bad);
+          rows(lo, hi, closed_parts_[b], bad);
         }
       }
     } else
 #endif
     {
-      for (long i = 0; i < n; ++i) row(i, closed_parts_[0], bad);
+      rows(0, n, closed_parts_[0], bad);
     }
     for (auto& part : closed_parts_)  // thread blocks are contiguous and in order: slot order
       for (Record& c : part) {
@@ -1047,7 +1085,7 @@ class Simulator {
     const long n = static_cast<long>(p.size());
     const Table& P = pairs_;
     const Table& W = walls_;
-    for_each_index(n, parallel_grains, [&](long k) {
+    for_each_index(n, parallel_grains, [&](long k) DEM_INLINED {
       Vec3 F = Scene::gravity ? Vec3(p.m[k] * gravity) : Vec3::Zero();
       F += own_force_[k];
       Vec3 arm = Vec3::Zero();
