@@ -34,19 +34,22 @@ run() {
 # pvbatch on the X server started above. Under load (ctest -j2) XOpenDisplay was seen to
 # fail now and then on a live Xvfb ("bad X server connection ... Aborting", SIGABRT before
 # any rendering; or an abort inside vtkXOpenGLRenderWindow::CreateAWindow when several Xvfb
-# servers start at once): retry those, and only those, a few times.
+# servers start at once): retry those, and only those, with a growing pause (five tries a
+# second apart all failed once, 20 December, with a mutation build beside ctest -j2).
 pvb() {
   local attempt rc
-  for attempt in 1 2 3 4 5; do
+  for attempt in 1 2 3 4 5 6 7 8; do
     pvbatch "$@" 2> "$dir/pvb.err"; rc=$?
     if [ "$rc" -eq 0 ] || ! grep -q -e "bad X server connection" -e "CreateAWindow" "$dir/pvb.err"; then
       cat "$dir/pvb.err" >&2
       return "$rc"
     fi
     echo "$*" >> "$dir/x-retries"
-    sleep 1
+    sleep "$attempt"
   done
-  cat "$dir/pvb.err" >&2
+  # The X error itself, which the stack trace below it would push out of the log's tail.
+  echo "pvbatch could not open its window $attempt times; first lines of the last error:" >&2
+  head -n 5 "$dir/pvb.err" >&2
   return "$rc"
 }
 in_dir() { local d=$1; shift; (cd "$d" && "$@"); }
