@@ -65,9 +65,16 @@
 
 namespace dem {
 
+// Where block t of T contiguous blocks of [0, n) begins: every threaded loop splits its work with
+// this one formula, so a scatter plan built on the blocks matches the loop that uses them.
+template <class I>
+constexpr I block_begin(I n, long t, long T) {
+  return n * static_cast<I>(t) / static_cast<I>(T);
+}
+
 // body(k) for k in [0, n), over the OpenMP threads in contiguous blocks when n is large enough
 // to pay for it (entering a parallel region, even a disabled one, costs microseconds).
-// Thread t of T takes [n t / T, n (t + 1) / T).
+// Thread t of T takes [block_begin(n, t, T), block_begin(n, t + 1, T)).
 template <class Body>
 inline void for_each_index(long n, long threshold, Body&& body) {
   auto range = [&](long first, long last) DEM_ONE_COPY {
@@ -78,13 +85,14 @@ inline void for_each_index(long n, long threshold, Body&& body) {
 #pragma omp parallel
     {
       const long t = omp_get_thread_num(), T = omp_get_num_threads();
-      range(n * t / T, n * (t + 1) / T);
+      range(block_begin(n, t, T), block_begin(n, t + 1, T));
     }
     return;
   }
+#else
+  (void)threshold;
 #endif
   range(0, n);
-  (void)threshold;
 }
 
 // The largest body(k) for k in [0, n) (>= 0), threaded like for_each_index.
@@ -101,13 +109,14 @@ inline double max_over_index(long n, long threshold, Body&& body) {
 #pragma omp parallel reduction(max : worst)
     {
       const long t = omp_get_thread_num(), T = omp_get_num_threads();
-      worst = range(n * t / T, n * (t + 1) / T);
+      worst = range(block_begin(n, t, T), block_begin(n, t + 1, T));
     }
     return worst;
   }
+#else
+  (void)threshold;
 #endif
   worst = range(0, n);
-  (void)threshold;
   return worst;
 }
 
@@ -831,7 +840,6 @@ class Simulator {
   // Rows are split into T contiguous blocks, one per thread: the wall rows into equal numbers
   // of grains, the pair rows into nearly equal numbers of slots (the work; grains at the free
   // surface or by the floor have fewer or more partners), [pair_block_[t], pair_block_[t + 1]).
-  static std::size_t block_begin(std::size_t n, int t, int T) { return n * t / T; }
   void balance_pair_blocks(int T) {
     const std::vector<std::uint32_t>& row = pairs_.rows.row;
     const std::size_t n = pairs_.grains(), slots = pairs_.slots();
