@@ -134,6 +134,11 @@ struct SceneTraits {
   static constexpr bool walls = false;
   static constexpr bool energy_ledger = false; // exact discrete work per contact (see below)
   static constexpr bool contact_bookkeeping = true;  // the models' ledgers and counters per contact
+  // Each contact's force, kept for observers (pair_contacts, VTK output). Off: a pair's force is
+  // stored only where the partner's gather needs it (as the torque arm always is), 24 bytes a
+  // touching slot and step less to write; observers then see pair_contact_states() (no forces)
+  // and VTK frames have no force fields.
+  static constexpr bool contact_forces = true;
   static constexpr std::array<bool, 3> periodic{false, false, false};  // per axis, Box
   using Neighbours = AllPairs;
 };
@@ -217,6 +222,7 @@ class Simulator {
   static constexpr bool any_periodic = periodic[0] || periodic[1] || periodic[2];
   // [event-aware] the integrator asks for the touch/release treatment (integrator.hpp)
   static constexpr bool events = event_aware<Integrator>();
+  static constexpr bool keep_forces = Scene::contact_forces || Scene::energy_ledger;  // book_kick reads them
   using Record = Contact<Model, tangential>;
   using SlotState = Slot<Model, tangential, ledger, events>;
 
@@ -260,7 +266,12 @@ class Simulator {
 
   // The contacts as records (i, j filled in), in slot order: grain by grain, partners
   // ascending. Built on demand (output, observers); the loops never need them.
-  const std::vector<Record>& pair_contacts() const { return view<false>(pair_view_, pair_view_ok_); }
+  const std::vector<Record>& pair_contacts() const {
+    static_assert(keep_forces, "pair_contacts() needs Scene::contact_forces; pair_contact_states() has all but the forces");
+    return view<false>(pair_view_, pair_view_ok_);
+  }
+  // The same records in any scene; without Scene::contact_forces their forces are zero.
+  const std::vector<Record>& pair_contact_states() const { return view<false>(pair_view_, pair_view_ok_); }
   const std::vector<Record>& wall_contacts() const { return view<true>(wall_view_, wall_view_ok_); }
   std::size_t pair_contact_count() const { return count_active(pairs_); }
   std::size_t wall_contact_count() const { return count_active(walls_); }
@@ -374,7 +385,7 @@ class Simulator {
       if (!what) continue;
       std::string s = "the simulation became non-finite at step " + std::to_string(steps) + ", t = " + fmt(time) +
                       " s: " + what + " of grain " + std::to_string(p.id[k]);
-      for (const Record& c : pair_contacts())
+      for (const Record& c : pair_contact_states())
         if (c.i == k || c.j == k) {
           s += "; contact with grain " + std::to_string(p.id[c.i == k ? c.j : c.i]) + ", " + branch_of(c);
           break;
@@ -824,7 +835,7 @@ class Simulator {
     const Particles& p = particles;
     const std::uint32_t j = T.rows.other[e];
     Record r = record_of(T.rec[e], i, j);
-    r.force = T.out[e].f;
+    if constexpr (Wall || keep_forces) r.force = T.out[e].f;  // else zero (check_contact's message does not use it)
     r.normal_force = r.force.dot(r.u);  // the tangential force is normal to u_n
     if constexpr (tangential) r.tangential.force = r.force - r.normal_force * r.u;
     if constexpr (Wall) {  // the same formulas as the slot loop, on the same positions
@@ -932,14 +943,16 @@ class Simulator {
       auto give = [&](std::uint32_t e, std::uint32_t j, const Vec3& f, const Vec3& u) {
         Vec3 arm = Vec3::Zero();
         if constexpr (rotation && tangential) arm = -u.cross(f);
+        if constexpr (Wall || keep_forces) out[e].f = f;  // for observers and the energy ledger
         if constexpr (!Wall) {
           own_f -= f;  // the row's own grain, in row order
           if constexpr (rotation && tangential) own_arm += arm;
           if (direct[e]) {  // the partner's column sum, in slot order (scatter_plan)
             col_force[j] += f;
             if constexpr (rotation && tangential) col_arm[j] += arm;
-          } else if constexpr (rotation && tangential) {
-            out[e].arm = arm;
+          } else {  // the partner's gather adds it
+            if constexpr (!keep_forces) out[e].f = f;
+            if constexpr (rotation && tangential) out[e].arm = arm;
           }
         } else if constexpr (rotation && tangential) {
           out[e].arm = arm;
@@ -1005,7 +1018,6 @@ class Simulator {
           const bool jumped = c.u.dot(u) < std::sqrt(0.5);
           Vec3 f = evaluate<Wall>(p, prm, c, u, xi_n, i, j);
           if constexpr (events) f = weigh(c, f);  // [event-aware]
-          out[e].f = f;  // kept for observers and the energy ledger
           give(e, j, f, u);
           if (xi_n > deepest_overlap * r_min || jumped) worst = std::min(worst, 2 * std::uint64_t(e) + jumped);
         } else if (on[e]) {
@@ -1016,7 +1028,6 @@ class Simulator {
               const Vec3 fc = (r - 0.5) * c.event.f + (0.5 * (r * r - 0.25)) * c.event.df;
               end_law<Wall>(c, static_cast<std::uint32_t>(i), j);
               c.event.phase = EventState::released;
-              out[e].f = fc;
               give(e, j, fc, c.u);
               continue;
             }

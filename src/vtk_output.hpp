@@ -54,7 +54,7 @@ Mesh particle_mesh(const Sim& sim) {
   Mesh m;
   m.kind = CellKind::vertex;
   std::vector<int> coordination(p.size(), 0);
-  for (const auto& c : sim.pair_contacts()) { ++coordination[c.i]; ++coordination[c.j]; }
+  for (const auto& c : sim.pair_contact_states()) { ++coordination[c.i]; ++coordination[c.j]; }
   for (const auto& c : sim.wall_contacts()) ++coordination[c.i];
   FieldSet f;
   for (std::size_t k = 0; k < p.size(); ++k) {
@@ -93,10 +93,10 @@ Mesh contact_mesh(const Sim& sim) {
     f.add("particle_j", wall < 0 ? double(c.j) : -1.0, true);
     f.add("wall", wall, true);
     f.add("normal", c.u);
-    f.add("normal_force", c.normal_force);
+    if constexpr (Sim::keep_forces) f.add("normal_force", c.normal_force);  // (not kept: no field)
     f.add("normal_overlap", c.overlap);
     if constexpr (Sim::tangential) {
-      f.add("tangential_force", c.tangential.force);
+      if constexpr (Sim::keep_forces) f.add("tangential_force", c.tangential.force);
       f.add("tangential_overlap", c.tangential.overlap.norm());
     }
     if constexpr (keeps_books<Model>()) {  // scenes that keep the models' ledgers
@@ -125,7 +125,7 @@ Mesh contact_mesh(const Sim& sim) {
     m.points.push_back(b);
     m.cells.push_back({n, n + 1});
   };
-  for (const auto& c : sim.pair_contacts()) {
+  for (const auto& c : sim.pair_contact_states()) {
     line(p.x[c.i], sim.partner_position(c));  // across the periodic boundary if need be
     describe(c, -1);
   }

@@ -32,6 +32,10 @@ struct Periodic : SceneTraits {
   using Neighbours = N;
 };
 template <class N>
+struct Forceless : Periodic<N> {  // the benchmark's choice: pair forces kept only for the gather
+  static constexpr bool contact_forces = false;
+};
+template <class N>
 struct Walled : SceneTraits {  // a box of five walls
   static constexpr bool gravity = true, walls = true;
   using Neighbours = N;
@@ -246,10 +250,10 @@ BOOST_AUTO_TEST_CASE(collision_across_each_face_of_a_box) {
 
 // Bitwise the same on one and two threads, with the grid, periodic images, walls and
 // re-sorting (the loops' blocks change with the thread count; no sum crosses a block).
-template <class Model>
+template <class Model, template <class> class Scene = Periodic>
 std::vector<Vec3> threaded_run(int threads) {
   omp_set_num_threads(threads);
-  Simulator<Model, Periodic<CellGrid>> sim(Model::Params::calibrate(spec()), 1e-6);
+  Simulator<Model, Scene<CellGrid>> sim(Model::Params::calibrate(spec()), 1e-6);
   fill(sim, 9000, 4, 11);  // over the threading thresholds (8192 slots, 8192 grains)
   sim.skin = 0.5e-3;
   sim.resort_every = 3;
@@ -270,4 +274,17 @@ BOOST_AUTO_TEST_CASE_TEMPLATE(bitwise_same_for_one_and_two_threads, Model, Model
   std::size_t differ = 0;
   for (std::size_t k = 0; k < one.size(); ++k) differ += one[k] != two[k];
   BOOST_CHECK_EQUAL(differ, 0u);
+}
+
+// Scene::contact_forces off stores a pair's force only for the slots whose partner gathers it
+// (other blocks' columns, two threads here): the same sums, so the same bits as with it on.
+BOOST_AUTO_TEST_CASE(contact_forces_off_changes_nothing) {
+  const auto kept = threaded_run<Viscoelastic>(1);
+  for (int threads : {1, 2}) {
+    const auto lean = threaded_run<Viscoelastic, Forceless>(threads);
+    std::size_t differ = 0;
+    for (std::size_t k = 0; k < kept.size(); ++k) differ += kept[k] != lean[k];
+    BOOST_TEST_INFO("threads " << threads);
+    BOOST_CHECK_EQUAL(differ, 0u);
+  }
 }

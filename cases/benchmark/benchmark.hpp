@@ -46,6 +46,7 @@ struct Scene : SceneTraits {
   static constexpr std::array<bool, 3> periodic{true, true, false};
   using Neighbours = CellGrid;
   static constexpr bool contact_bookkeeping = false;  // like the peers: no per-contact ledger
+  static constexpr bool contact_forces = false;       // nor per-contact forces kept for output
 };
 
 // The bed's numbers, for our viscoelastic model (see above); the other models are calibrated.
@@ -154,7 +155,7 @@ Result run(const Config& cfg, Progress&& progress, Hook&& hook = {}) {
   r.bytes_per_grain = bytes_per_grain<Model>(sim);
   r.bytes_per_slot = double(sim.bytes_per_slot());
   r.kinetic_energy_end = sim.kinetic_energy();
-  for (const auto& c : sim.pair_contacts()) r.max_overlap = std::max(r.max_overlap, c.overlap);
+  for (const auto& c : sim.pair_contact_states()) r.max_overlap = std::max(r.max_overlap, c.overlap);
   return r;
 }
 
