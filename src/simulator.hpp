@@ -943,20 +943,20 @@ class Simulator {
       auto give = [&](std::uint32_t e, std::uint32_t j, const Vec3& f, const Vec3& u) {
         Vec3 arm = Vec3::Zero();
         if constexpr (rotation && tangential) arm = -u.cross(f);
-        if constexpr (Wall || keep_forces) out[e].f = f;  // for observers and the energy ledger
         if constexpr (!Wall) {
           own_f -= f;  // the row's own grain, in row order
           if constexpr (rotation && tangential) own_arm += arm;
           if (direct[e]) {  // the partner's column sum, in slot order (scatter_plan)
             col_force[j] += f;
             if constexpr (rotation && tangential) col_arm[j] += arm;
-          } else {  // the partner's gather adds it
-            if constexpr (!keep_forces) out[e].f = f;
-            if constexpr (rotation && tangential) out[e].arm = arm;
           }
-        } else if constexpr (rotation && tangential) {
-          out[e].arm = arm;
         }
+        // The exchange: what another gather reads (wall slots, exchanged pair slots),
+        // and every force when observers or the energy ledger want them.
+        const bool exchanged = Wall || !direct[e];
+        if (keep_forces || exchanged) out[e].f = f;
+        if constexpr (rotation && tangential)
+          if (exchanged) out[e].arm = arm;
       };
       for (std::uint32_t e = row_start[i]; e < row_start[i + 1]; ++e) {
         const std::uint32_t j = other[e];

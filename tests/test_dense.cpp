@@ -251,7 +251,7 @@ BOOST_AUTO_TEST_CASE(collision_across_each_face_of_a_box) {
 // Bitwise the same on one and two threads, with the grid, periodic images, walls and
 // re-sorting (the loops' blocks change with the thread count; no sum crosses a block).
 template <class Model, template <class> class Scene = Periodic>
-std::vector<Vec3> threaded_run(int threads) {
+std::vector<Vec3> threaded_run_uncached(int threads) {
   omp_set_num_threads(threads);
   Simulator<Model, Scene<CellGrid>> sim(Model::Params::calibrate(spec()), 1e-6);
   fill(sim, 9000, 4, 11);  // over the threading thresholds (8192 slots, 8192 grains)
@@ -268,9 +268,19 @@ std::vector<Vec3> threaded_run(int threads) {
   return out;
 }
 
+// Each run once per test program: contact_forces_off_changes_nothing compares against the
+// one-thread run bitwise_same_for_one_and_two_threads made (a minute under the sanitizers).
+template <class Model, template <class> class Scene = Periodic>
+const std::vector<Vec3>& threaded_run(int threads) {
+  static std::map<int, std::vector<Vec3>> done;
+  auto it = done.find(threads);
+  if (it == done.end()) it = done.emplace(threads, threaded_run_uncached<Model, Scene>(threads)).first;
+  return it->second;
+}
+
 using Models = std::tuple<Viscoelastic, Walton, Pournin>;
 BOOST_AUTO_TEST_CASE_TEMPLATE(bitwise_same_for_one_and_two_threads, Model, Models) {
-  const auto one = threaded_run<Model>(1), two = threaded_run<Model>(2);
+  const auto &one = threaded_run<Model>(1), &two = threaded_run<Model>(2);
   std::size_t differ = 0;
   for (std::size_t k = 0; k < one.size(); ++k) differ += one[k] != two[k];
   BOOST_CHECK_EQUAL(differ, 0u);
@@ -279,9 +289,9 @@ BOOST_AUTO_TEST_CASE_TEMPLATE(bitwise_same_for_one_and_two_threads, Model, Model
 // Scene::contact_forces off stores a pair's force only for the slots whose partner gathers it
 // (other blocks' columns, two threads here): the same sums, so the same bits as with it on.
 BOOST_AUTO_TEST_CASE(contact_forces_off_changes_nothing) {
-  const auto kept = threaded_run<Viscoelastic>(1);
+  const auto& kept = threaded_run<Viscoelastic>(1);
   for (int threads : {1, 2}) {
-    const auto lean = threaded_run<Viscoelastic, Forceless>(threads);
+    const auto& lean = threaded_run<Viscoelastic, Forceless>(threads);
     std::size_t differ = 0;
     for (std::size_t k = 0; k < kept.size(); ++k) differ += kept[k] != lean[k];
     BOOST_TEST_INFO("threads " << threads);
