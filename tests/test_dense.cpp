@@ -269,7 +269,7 @@ std::vector<Vec3> threaded_run_uncached(int threads) {
 }
 
 // Each run once per test program: contact_forces_off_changes_nothing compares against the
-// one-thread run bitwise_same_for_one_and_two_threads made (a minute under the sanitizers).
+// one-thread run bitwise_same_for_one_and_two_threads made (30 s of the sanitized suite).
 template <class Model, template <class> class Scene = Periodic>
 const std::vector<Vec3>& threaded_run(int threads) {
   static std::map<int, std::vector<Vec3>> done;
