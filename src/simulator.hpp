@@ -916,7 +916,10 @@ class Simulator {
     std::uint8_t* on = T.on.data();
     Exchange* out = T.out.data();
 #ifdef _OPENMP
-    const int nt = static_cast<long>(T.slots()) > parallel_slots ? omp_get_max_threads() : 1;
+    // Wall rows are split by grains, like a grain loop: a bed's wall slots are few (its floor
+    // layer), but its rows are all grains, and one thread alone would keep the other waiting.
+    const bool split = static_cast<long>(T.slots()) > parallel_slots || (Wall && n > parallel_grains);
+    const int nt = split ? omp_get_max_threads() : 1;
 #else
     const int nt = 1;
 #endif
