@@ -848,9 +848,10 @@ class Simulator {
     return r;
   }
 
-  // Rows are split into T contiguous blocks, one per thread: the wall rows into equal numbers
-  // of grains, the pair rows into nearly equal numbers of slots (the work; grains at the free
-  // surface or by the floor have fewer or more partners), [pair_block_[t], pair_block_[t + 1]).
+  // Rows are split into T contiguous blocks, one per thread: the wall rows into nearly equal
+  // work (wall_block_begin), the pair rows into nearly equal numbers of slots (the work;
+  // grains at the free surface or by the floor have fewer or more partners),
+  // [pair_block_[t], pair_block_[t + 1]).
   void balance_pair_blocks(int T) {
     const std::vector<std::uint32_t>& row = pairs_.rows.row;
     const std::size_t n = pairs_.grains(), slots = pairs_.slots();
@@ -861,6 +862,25 @@ class Simulator {
       const std::size_t r = std::lower_bound(row.begin(), row.begin() + n, goal) - row.begin();
       pair_block_[t] = std::max(pair_block_[t - 1], r);
     }
+  }
+  // The wall rows' blocks: nearly equal work, a slot counted as wall_slot_rows empty rows. A
+  // bed's wall slots are few and bunched (at 20k, 475 of 625 in the first half of the
+  // grains), so equal numbers of grains left one thread with twice the other's work; equal
+  // numbers of slots would leave one with most of the rows, whose scan is about a third of
+  // the loop (from that imbalance, a slot costs about as much as 75 rows). No sum crosses a
+  // block.
+  static constexpr std::uint64_t wall_slot_rows = 64;
+  static std::size_t wall_block_begin(const Table& T, int b, int nt) {
+    const std::vector<std::uint32_t>& row = T.rows.row;
+    const std::size_t n = T.grains();
+    const std::uint64_t goal = (wall_slot_rows * T.slots() + n) * static_cast<std::uint64_t>(b) / nt;
+    std::size_t lo = 0, hi = n;  // the first row i with wall_slot_rows * row[i] + i >= goal
+    while (lo < hi) {
+      const std::size_t mid = lo + (hi - lo) / 2;
+      if (wall_slot_rows * row[mid] + mid < goal) lo = mid + 1;
+      else hi = mid;
+    }
+    return lo;
   }
   // Which pair slots scatter their force straight into the partner's column sum. Grain k's
   // column sum is, for any T, the sum from zero of its column slots' forces in ascending slot
@@ -916,8 +936,9 @@ class Simulator {
     std::uint8_t* on = T.on.data();
     Exchange* out = T.out.data();
 #ifdef _OPENMP
-    // Wall rows are split by grains, like a grain loop: a bed's wall slots are few (its floor
-    // layer), but its rows are all grains, and one thread alone would keep the other waiting.
+    // Wall rows are split once the grains are many, like a grain loop: a bed's wall slots are
+    // few (its floor layer), but its rows are all grains, and one thread alone kept the other
+    // waiting.
     const bool split = static_cast<long>(T.slots()) > parallel_slots || (Wall && n > parallel_grains);
     const int nt = split ? omp_get_max_threads() : 1;
 #else
@@ -1063,8 +1084,8 @@ class Simulator {
         // block at a time, in order).
         const int t = omp_get_thread_num(), T_ = omp_get_num_threads();
         for (int b = t; b < nt; b += T_) {
-          const long lo = static_cast<long>(Wall ? block_begin(n, b, nt) : pair_block_[b]);
-          const long hi = static_cast<long>(Wall ? block_begin(n, b + 1, nt) : pair_block_[b + 1]);
+          const long lo = static_cast<long>(Wall ? wall_block_begin(T, b, nt) : pair_block_[b]);
+          const long hi = static_cast<long>(Wall ? wall_block_begin(T, b + 1, nt) : pair_block_[b + 1]);
           rows(lo, hi, closed_parts_[b], bad);
         }
       }
