@@ -286,6 +286,45 @@ BOOST_AUTO_TEST_CASE_TEMPLATE(bitwise_same_for_one_and_two_threads, Model, Model
   BOOST_CHECK_EQUAL(differ, 0u);
 }
 
+// The wall rows' blocks on two threads (wall_block_begin): a single layer of 95 x 95 grains
+// pressed into the floor, so that every row holds a wall contact and a row skipped or taken
+// twice at a block boundary changes that grain's force. (In the run above only the bottom
+// layer's 100 rows of 9000 touch the floor, and such a slip can miss them.)
+std::vector<Vec3> layer_run(int threads) {
+  omp_set_num_threads(threads);
+  Simulator<Viscoelastic, Periodic<CellGrid>> sim(Viscoelastic::Params::calibrate(spec()), 1e-6);
+  std::mt19937 rng(5);
+  std::uniform_real_distribution<double> u01(0.0, 1.0), sym(-1.0, 1.0);
+  const double R0 = 1e-3, a = 2.02 * R0;
+  const int side = 95;
+  sim.box.lo = Vec3::Zero();
+  sim.box.hi = Vec3(side * a, side * a, 10 * R0);
+  sim.gravity = Vec3(0, 0, -9.81);
+  sim.walls.push_back(Wall{Vec3::Zero(), Vec3::UnitZ(), side * a});
+  for (int k = 0; k < side * side; ++k) {
+    const double R = R0 * (1 + 0.01 * sym(rng));
+    const Vec3 x((k % side + 0.5) * a, (k / side + 0.5) * a, R * (1 - 0.005 - 0.01 * u01(rng)));  // 0.5 - 1.5 % in
+    sim.particles.add(x, R, 2500 * 4.0 / 3.0 * pi * R * R * R, 0.1 * Vec3(sym(rng), sym(rng), 0.1 * sym(rng)),
+                      20 * Vec3(sym(rng), sym(rng), sym(rng)));
+  }
+  sim.skin = 0.5e-3;
+  for (int k = 0; k < 30; ++k) sim.step();  // under half of t_c = 100 steps: none has bounced off yet
+  BOOST_REQUIRE_GT(sim.particles.size(), 8192u);  // over the wall loop's threshold
+  BOOST_REQUIRE_GT(sim.wall_contact_count(), 9000u);
+  std::vector<Vec3> out(2 * sim.particles.size());
+  for (std::size_t k = 0; k < sim.particles.size(); ++k) {
+    out[sim.particles.id[k]] = sim.particles.x[k];
+    out[sim.particles.size() + sim.particles.id[k]] = sim.particles.w[k];
+  }
+  return out;
+}
+BOOST_AUTO_TEST_CASE(wall_rows_split_bitwise_same_for_one_and_two_threads) {
+  const auto one = layer_run(1), two = layer_run(2);
+  std::size_t differ = 0;
+  for (std::size_t k = 0; k < one.size(); ++k) differ += one[k] != two[k];
+  BOOST_CHECK_EQUAL(differ, 0u);
+}
+
 // Scene::contact_forces off stores a pair's force only for the slots whose partner gathers it
 // (other blocks' columns, two threads here): the same sums, so the same bits as with it on.
 BOOST_AUTO_TEST_CASE(contact_forces_off_changes_nothing) {
