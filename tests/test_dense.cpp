@@ -287,9 +287,9 @@ BOOST_AUTO_TEST_CASE_TEMPLATE(bitwise_same_for_one_and_two_threads, Model, Model
 }
 
 // The wall rows' blocks on two threads (wall_block_begin): a single layer of 95 x 95 grains
-// pressed into the floor, so that every row holds a wall contact and a row skipped or taken
-// twice at a block boundary changes that grain's force. (In the run above only the bottom
-// layer's 100 rows of 9000 touch the floor, and such a slip can miss them.)
+// pressed into the floor, so that nearly every row holds a wall contact and a row skipped or
+// taken twice at a block boundary changes that grain's force. (In the run above only the
+// bottom layer's 100 rows of 9000 touch the floor, and such a slip can miss them.)
 std::vector<Vec3> layer_run(int threads) {
   omp_set_num_threads(threads);
   Simulator<Viscoelastic, Periodic<CellGrid>> sim(Viscoelastic::Params::calibrate(spec()), 1e-6);
@@ -308,7 +308,7 @@ std::vector<Vec3> layer_run(int threads) {
                       20 * Vec3(sym(rng), sym(rng), sym(rng)));
   }
   sim.skin = 0.5e-3;
-  for (int k = 0; k < 30; ++k) sim.step();  // under half of t_c = 100 steps: none has bounced off yet
+  for (int k = 0; k < 30; ++k) sim.step();  // under half of t_c = 100 steps: few have bounced off
   BOOST_REQUIRE_GT(sim.particles.size(), 8192u);  // over the wall loop's threshold
   BOOST_REQUIRE_GT(sim.wall_contact_count(), 9000u);
   std::vector<Vec3> out(2 * sim.particles.size());
