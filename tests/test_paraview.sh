@@ -36,15 +36,29 @@ run() {
 # any rendering; or an abort inside vtkXOpenGLRenderWindow::CreateAWindow when several Xvfb
 # servers start at once): retry those, and only those, with a growing pause (five tries a
 # second apart all failed once, 20 December, with a mutation build beside ctest -j2).
+# Also retried, twice at most: pvbatch killed by a signal or hung. Once (21 December, animate.py
+# on the column, ctest -j2) it aborted inside ParaView ("corrupted double-linked list", SIGABRT)
+# and its crash handler then waited on a lock for good, with no CPU used: ctest has no time
+# limit there, so CI would have hung. A step takes under a minute; `timeout` ends it at 300 s
+# (SIGKILL 10 s later: the hung handler ignores SIGTERM). A crash our scripts cause comes back
+# every time and still fails; each retry is reported.
+pvbatch_cmd=${TEST_PARAVIEW_PVBATCH:-pvbatch}  # a stand-in and a shorter limit, to test the retries
+pvbatch_limit=${TEST_PARAVIEW_LIMIT:-300}
 pvb() {
-  local attempt rc
+  local attempt rc crashes=0
   for attempt in 1 2 3 4 5 6 7 8; do
-    pvbatch "$@" 2> "$dir/pvb.err"; rc=$?
-    if [ "$rc" -eq 0 ] || ! grep -q -e "bad X server connection" -e "CreateAWindow" "$dir/pvb.err"; then
+    timeout -k 10 "$pvbatch_limit" $pvbatch_cmd "$@" 2> "$dir/pvb.err"; rc=$?
+    if [ "$rc" -ne 0 ] && grep -q -e "bad X server connection" -e "CreateAWindow" "$dir/pvb.err"; then
+      echo "$*" >> "$dir/x-retries"
+    elif { [ "$rc" -eq 124 ] || [ "$rc" -gt 128 ]; } && [ "$crashes" -lt 2 ]; then  # timed out, or a signal
+      crashes=$((crashes + 1))
+      echo "note: pvbatch $* ended with status $rc (timed out or killed by a signal), retried; it said:" >&2
+      head -n 5 "$dir/pvb.err" >&2
+      echo "crash $rc: $*" >> "$dir/x-retries"
+    else
       cat "$dir/pvb.err" >&2
       return "$rc"
     fi
-    echo "$*" >> "$dir/x-retries"
     sleep "$attempt"
   done
   # The X error itself, which the stack trace below it would push out of the log's tail.
@@ -196,5 +210,5 @@ if bad:
     sys.exit(1)
 print("ok   %d images and 2 CSVs checked" % (len(ims) + len(frames)))
 EOF
-[ -f "$dir/x-retries" ] && echo "note: $(wc -l < "$dir/x-retries") pvbatch run(s) repeated after an X connection failure"
+[ -f "$dir/x-retries" ] && echo "note: $(wc -l < "$dir/x-retries") pvbatch run(s) repeated after an X connection failure or a crash" && grep "^crash" "$dir/x-retries"
 echo "all paraview checks passed"
