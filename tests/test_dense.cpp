@@ -248,6 +248,17 @@ BOOST_AUTO_TEST_CASE(collision_across_each_face_of_a_box) {
   }
 }
 
+// Positions, then spins, in id order: what two runs compare bit for bit.
+template <class Sim>
+std::vector<Vec3> positions_and_spins(const Sim& sim) {
+  std::vector<Vec3> out(2 * sim.particles.size());
+  for (std::size_t k = 0; k < sim.particles.size(); ++k) {
+    out[sim.particles.id[k]] = sim.particles.x[k];
+    out[sim.particles.size() + sim.particles.id[k]] = sim.particles.w[k];
+  }
+  return out;
+}
+
 // Bitwise the same on one and two threads, with the grid, periodic images, walls and
 // re-sorting (the loops' blocks change with the thread count; no sum crosses a block).
 template <class Model, template <class> class Scene = Periodic>
@@ -260,12 +271,7 @@ std::vector<Vec3> threaded_run_uncached(int threads) {
   for (int k = 0; k < 150; ++k) sim.step();
   BOOST_REQUIRE_GT(sim.pair_slots(), 8192u);
   BOOST_REQUIRE_GT(sim.particles.size(), 8192u);
-  std::vector<Vec3> out(2 * sim.particles.size());
-  for (std::size_t k = 0; k < sim.particles.size(); ++k) {
-    out[sim.particles.id[k]] = sim.particles.x[k];
-    out[sim.particles.size() + sim.particles.id[k]] = sim.particles.w[k];
-  }
-  return out;
+  return positions_and_spins(sim);
 }
 
 // Each run once per test program: contact_forces_off_changes_nothing compares against the
@@ -311,12 +317,7 @@ std::vector<Vec3> layer_run(int threads) {
   for (int k = 0; k < 30; ++k) sim.step();  // under half of t_c = 100 steps: few have bounced off
   BOOST_REQUIRE_GT(sim.particles.size(), 8192u);  // over the wall loop's threshold
   BOOST_REQUIRE_GT(sim.wall_contact_count(), 9000u);
-  std::vector<Vec3> out(2 * sim.particles.size());
-  for (std::size_t k = 0; k < sim.particles.size(); ++k) {
-    out[sim.particles.id[k]] = sim.particles.x[k];
-    out[sim.particles.size() + sim.particles.id[k]] = sim.particles.w[k];
-  }
-  return out;
+  return positions_and_spins(sim);
 }
 BOOST_AUTO_TEST_CASE(wall_rows_split_bitwise_same_for_one_and_two_threads) {
   const auto one = layer_run(1), two = layer_run(2);
