@@ -249,7 +249,7 @@ struct PourninPath {
       phi = force_at(c, s, x);
     }
     const Branch down_branch = x > s.xx ? Branch::unloading : Branch::final_elastic;
-    const Branch up_branch = (s.xr == 0.0) & (s.fr == 0.0) ? Branch::loading : Branch::reloading;
+    const Branch up_branch = ((s.xr == 0.0) & (s.fr == 0.0)) ? Branch::loading : Branch::reloading;
     s.branch = s.unloading ? down_branch : up_branch;
     return phi;
   }

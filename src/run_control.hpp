@@ -129,7 +129,9 @@ class Control {
         return kv;
       };
       const auto old = lines(stored), now = lines(resolved_);
-      for (const auto& [k, v] : now) {
+      for (const auto& entry : now) {
+        const std::string& k = entry.first;  // not a structured binding: clang cannot capture one under OpenMP
+        const std::string& v = entry.second;
         if (run_control_key(k)) continue;
         auto it = std::find_if(old.begin(), old.end(), [&](const auto& p) { return p.first == k; });
         const std::string was = it == old.end() ? std::string("(not set)") : it->second;

@@ -10,6 +10,7 @@
 #include <chrono>
 #include <filesystem>
 #include <fstream>
+#include <limits>
 #include <thread>
 
 #include "cases/column/column.hpp"
@@ -91,8 +92,12 @@ BOOST_AUTO_TEST_CASE(round_trip_matches_the_simulator) {
         close3(field(P, "velocity", false), k, p.v[k]);
         close3(field(P, "angular_velocity", false), k, p.w[k]);
         close3(field(P, "force", false), k, p.f[k]);
-        BOOST_CHECK_EQUAL(field(P, "kinetic_energy", false).values[k],
-                          0.5 * p.m[k] * p.v[k].squaredNorm() + 0.5 * p.I[k] * p.w[k].squaredNorm());
+        // The writer sums the two terms in two statements: a compiler may contract either form
+        // into an FMA (GCC across statements, clang 16 only within one), so the two roundings
+        // can differ by an ulp or two; a wrong or missing term is off by far more.
+        BOOST_CHECK_CLOSE_FRACTION(field(P, "kinetic_energy", false).values[k],
+                                   0.5 * p.m[k] * p.v[k].squaredNorm() + 0.5 * p.I[k] * p.w[k].squaredNorm(),
+                                   4 * std::numeric_limits<double>::epsilon());
       }
     }
     BOOST_CHECK(field(P, "id", false).integer);
