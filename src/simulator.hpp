@@ -15,8 +15,10 @@
 //   build              when a grain has moved more than skin/2: wrap periodic positions,
 //                      now and then re-sort the grains along a space-filling curve, new
 //                      candidate rows, contact records moved to their new slots (contacts.hpp)
-//   pair / wall loop   per candidate slot: overlap, then the model, in place; a slot writes
-//                      only its own record and exchange
+//   near list          after a build, and when a grain has moved more than near_skin/2 since
+//                      the last one: the candidate slots within near_skin of touching
+//   pair / wall loop   per near slot (pairs) or candidate slot (walls): overlap, then the
+//                      model, in place; a slot writes only its own record and exchange
 //   gather             per grain: gravity, then its row's slots, its column's, its walls', in
 //                      that order
 // Nothing is summed across threads, so every result is bitwise the same for any number of
@@ -93,6 +95,37 @@ inline void for_each_index(long n, long threshold, Body&& body) {
   (void)threshold;
 #endif
   range(0, n);
+}
+
+// The largest of each of the two values body(k) returns, for k in [0, n) (>= 0), threaded
+// like for_each_index (max is exact: any order gives the same bits).
+template <class Body>
+inline std::array<double, 2> max2_over_index(long n, long threshold, Body&& body) {
+  auto range = [&](long first, long last) DEM_ONE_COPY {
+    std::array<double, 2> worst{0.0, 0.0};
+    for (long k = first; k < last; ++k) {
+      const std::array<double, 2> b = body(k);
+      worst[0] = std::max(worst[0], b[0]);
+      worst[1] = std::max(worst[1], b[1]);
+    }
+    return worst;
+  };
+  double w0 = 0, w1 = 0;
+#ifdef _OPENMP
+  if (n > threshold) {
+#pragma omp parallel reduction(max : w0, w1)
+    {
+      const long t = omp_get_thread_num(), T = omp_get_num_threads();
+      const std::array<double, 2> w = range(block_begin(n, t, T), block_begin(n, t + 1, T));
+      w0 = w[0];
+      w1 = w[1];
+    }
+    return {w0, w1};
+  }
+#else
+  (void)threshold;
+#endif
+  return range(0, n);
 }
 
 // The largest body(k) for k in [0, n) (>= 0), threaded like for_each_index.
@@ -255,6 +288,7 @@ class Simulator {
 
   // After grains were added or moved by hand between steps: the next step starts as the first
   // one does (forces at the current positions, lists rebuilt; contact histories are kept).
+  // Required: the near list (build_near) knows how far grains went only from their speeds.
   void restart() { restart_ = true; }
   // The energy ledger from now on: contact and gravity work start again from zero.
   void reset_energy_ledger() {
@@ -283,6 +317,9 @@ class Simulator {
   std::size_t pair_slots() const { return pairs_.slots(); }
   std::size_t wall_slots() const { return walls_.slots(); }
   long neighbour_builds() const { return builds_; }
+  // The near list (build_near): its slots now, and how many times it was made.
+  std::size_t near_slots() const { return near_slot_.size(); }
+  long near_builds() const { return near_builds_; }
   // Where grain `id` is stored now (grains move in memory when re-sorted).
   std::size_t index_of(std::uint32_t id) const {
     if (where_.size() != particles.size()) {
@@ -299,7 +336,7 @@ class Simulator {
   }
   // Memory the contact table holds, per slot (record + exchange + indices).
   static constexpr std::size_t bytes_per_slot() {
-    return sizeof(SlotState) + sizeof(Exchange) + sizeof(std::uint32_t) * 2 + (any_periodic ? 1 : 0);
+    return sizeof(SlotState) + sizeof(Exchange) + sizeof(std::uint32_t) * 3 + (any_periodic ? 1 : 0);
   }
 
   // False once a position or velocity is no longer finite. Cases check it now and then and
@@ -406,10 +443,11 @@ class Simulator {
   }
   // Every member that the next step reads, named, for restart files: ar(name, member) is
   // called on each (the same list saves and loads, so neither can forget one). What is not
-  // here is rebuilt: the scatter plan, the record views, the scratch sums.
+  // here is rebuilt: the scatter plan, the near list, the record views, the scratch sums.
   template <class Archive>
   void visit_state(Archive& ar) {
     Particles& p = particles;
+    near_ok_ = false;  // made anew at the next step (after a save too: it changes no result)
     ar("particles/x", p.x); ar("particles/v", p.v); ar("particles/w", p.w);
     ar("particles/f", p.f); ar("particles/t", p.t);
     ar("particles/R", p.R); ar("particles/m", p.m); ar("particles/I", p.I);
@@ -513,10 +551,12 @@ class Simulator {
   void drift(double h) {
     Particles& p = particles;
     const long n = static_cast<long>(p.size());
-    moved2_ = max_over_index(n, parallel_grains, [&](long k) {
+    const std::array<double, 2> moved = max2_over_index(n, parallel_grains, [&](long k) {
       p.x[k] += h * p.v[k];
-      return (p.x[k] - p.x_build[k]).squaredNorm();
+      return std::array<double, 2>{(p.x[k] - p.x_build[k]).squaredNorm(), p.v[k].squaredNorm()};
     });
+    moved2_ = moved[0];
+    near_moved_ += std::abs(h) * std::sqrt(moved[1]);
   }
   // Velocity at the time the next forces act, for velocity-dependent forces: v + h F/m with
   // last step's F. After the first half kick this is v(t) + dt a(t) = v(t+dt) + O(dt^2), so a
@@ -554,9 +594,11 @@ class Simulator {
           p.v_rate[k] = p.v[k] + a * p.f[k];
           if constexpr (rotation) p.w_rate[k] = p.w[k] + (hk * p.inv_I[k]) * p.t[k];
         }
-        return (p.x[k] - p.x_build[k]).squaredNorm();
+        return std::array<double, 2>{(p.x[k] - p.x_build[k]).squaredNorm(), p.v[k].squaredNorm()};
       };
-      moved2_ = max_over_index(n, parallel_grains, body);
+      const std::array<double, 2> moved = max2_over_index(n, parallel_grains, body);
+      moved2_ = moved[0];
+      near_moved_ += std::abs(h) * std::sqrt(moved[1]);
     }
   }
   void compute_forces_then_kick(double h) {
@@ -564,6 +606,7 @@ class Simulator {
     closed_walls_.clear();
     pair_view_ok_ = wall_view_ok_ = false;
     if (needs_build()) build();
+    if (needs_near_build()) build_near();
     evaluate_slots<false>(pairs_, closed_pairs_);
     if constexpr (Scene::walls) evaluate_slots<true>(walls_, closed_walls_);
     if constexpr (ledger) {
@@ -602,6 +645,12 @@ class Simulator {
   double closed_work_ = 0, gravity_work_ = 0;
   double spring_dt_ = 0;  // time over which springs move in this evaluation (0 at t = 0)
   double moved2_ = 0;     // largest squared displacement since the last build
+  // The near list (build_near): per grain, its row's slots within near_skin() of touching, in
+  // slot order; a bound on how far any grain has moved since it was made.
+  std::vector<std::uint32_t> near_start_, near_slot_;
+  double near_moved_ = 0;
+  bool near_ok_ = false;
+  long near_builds_ = 0;
   long builds_ = 0;
   bool restart_ = false;
 
@@ -629,9 +678,57 @@ class Simulator {
     return 4.0 * moved2_ > skin * skin;  // moved more than skin / 2
   }
 
+  // The near list: a second Verlet list inside the candidate rows, with a smaller skin. A
+  // candidate slot farther than near_skin from touching when the list is made cannot touch
+  // before some grain has moved near_skin/2 (Verlet's argument again), so the pair loop skips
+  // it until the list is made again. In a settled bed 42 % of the candidate slots do not touch;
+  // the loop no longer loads their partners nor tests them, and its overlap branch, which no
+  // predictor could learn, is now nearly always taken. Which slots it visits changes nothing
+  // else: a skipped slot adds nothing, the others are visited in the same order, so results
+  // are bitwise those of the whole rows, however often the list is made (a restart makes it
+  // anew). A quarter of the skin: at the bed's speeds a new list every ~2000 steps, at 1 m/s
+  // one every ~6 steps of 2 us (a pass over the candidates, ~10 % of a step). Skin 0 (lists
+  // rebuilt every step): every candidate slot, no criterion.
+  //   How far a grain has moved since the list was made is bounded by the sum over the drifts
+  // of h times the largest speed (the drift finds it in the pass it makes anyway): no
+  // positions to keep and read, which at 80k grains cost 3 - 4 % of a step; the bound is
+  // looser than the true displacement, so the list is made somewhat more often.
+  double near_skin() const { return 0.25 * skin; }
+  bool needs_near_build() const {
+    if (!near_ok_) return true;
+    const double s = 0.9 * near_skin();  // 10 % margin for the round-off of the distances
+    return s > 0.0 && 2.0 * near_moved_ > s;
+  }
+  void build_near() {
+    const Particles& p = particles;
+    const std::size_t n = pairs_.grains();
+    std::array<Vec3, 27> shift;
+    for (std::uint8_t k = 0; k < 27; ++k) shift[k] = image_shift(k, box.length());
+    const double s_in = near_skin();
+    near_start_.assign(n + 1, 0);
+    near_slot_.clear();
+    near_slot_.reserve(pairs_.slots());
+    for (std::size_t i = 0; i < n; ++i) {
+      near_start_[i] = static_cast<std::uint32_t>(near_slot_.size());
+      for (std::uint32_t e = pairs_.rows.row[i]; e < pairs_.rows.row[i + 1]; ++e) {
+        const std::uint32_t j = pairs_.rows.other[e];
+        Vec3 d = p.x[j] - p.x[i];
+        if constexpr (any_periodic) d += shift[pairs_.rows.image[e]];
+        const double reach = p.R[i] + p.R[j] + s_in;
+        // A contact stays listed whatever its distance (the loop must see it close).
+        if (s_in <= 0.0 || d.squaredNorm() < reach * reach || pairs_.on[e]) near_slot_.push_back(e);
+      }
+    }
+    near_start_[n] = static_cast<std::uint32_t>(near_slot_.size());
+    near_moved_ = 0;
+    near_ok_ = true;
+    ++near_builds_;
+  }
+
   void build() {
     Particles& p = particles;
     plan_ok_ = false;  // new rows: a new scatter plan
+    near_ok_ = false;  // and a new near list
     if constexpr (any_periodic) {  // back into the box: a grain at hi comes back at lo
       const Vec3 L = box.length();
       for (std::size_t k = 0; k < p.size(); ++k)
@@ -960,7 +1057,9 @@ class Simulator {
       direct = direct_.data();
     }
     const Params& prm = Wall ? wall_params : params;
-    const std::uint32_t n_slots = static_cast<std::uint32_t>(T.slots());
+    const std::uint32_t* near_start = near_start_.data();
+    const std::uint32_t* near_slot = near_slot_.data();
+    const std::uint32_t n_visit = static_cast<std::uint32_t>(near_slot_.size());
     auto row = [&](long i, std::vector<Record>& mine, std::uint64_t& worst) DEM_INLINED {
       Vec3 own_f = Vec3::Zero(), own_arm = Vec3::Zero();
       // The slot's force f (on j) to the two grains: the row's sum, the partner's column.
@@ -982,12 +1081,17 @@ class Simulator {
         if constexpr (rotation && tangential)
           if (exchanged) out[e].arm = arm;
       };
-      for (std::uint32_t e = row_start[i]; e < row_start[i + 1]; ++e) {
+      // Pairs: the row's near slots (build_near); walls: all of its slots (they are few).
+      const std::uint32_t* visit = Wall ? nullptr : near_slot;
+      const std::uint32_t k_lo = Wall ? row_start[i] : near_start[i];
+      const std::uint32_t k_hi = Wall ? row_start[i + 1] : near_start[i + 1];
+      for (std::uint32_t k = k_lo; k < k_hi; ++k) {
+        const std::uint32_t e = Wall ? k : visit[k];
         const std::uint32_t j = other[e];
         SlotState& c = rec[e];
         if constexpr (!Wall) {
-          if (e + prefetch_ahead < n_slots) {
-            const std::uint32_t q = other[e + prefetch_ahead];
+          if (k + prefetch_ahead < n_visit) {
+            const std::uint32_t q = other[visit[k + prefetch_ahead]];
             __builtin_prefetch(p.x + q);
             __builtin_prefetch(p.v + q);
             if constexpr (rotation) __builtin_prefetch(p.w + q);

@@ -135,10 +135,16 @@ void same_contacts_as_all_pairs(long resort_every, double spring_tol, double x_t
     worst_x = std::max(worst_x, distance(grid, grid.particles.x[k], brute.particles.x[brute.index_of(grid.particles.id[k])]));
   BOOST_TEST_MESSAGE(Model::name << (Simulator<Model, Scene<CellGrid>>::any_periodic ? " periodic" : " walled")
                                  << ", resort every " << resort_every << ": " << grid.neighbour_builds()
-                                 << " grid builds, up to " << max_contacts << " contacts, " << compared
+                                 << " grid builds, " << grid.near_builds() << " near lists, up to "
+                                 << max_contacts << " contacts, " << compared
                                  << " compared; largest spring difference " << worst_spring
                                  << " m, largest position difference " << worst_x << " m");
   BOOST_CHECK_GT(grid.neighbour_builds(), 5);  // the lists were rebuilt, histories moved
+  // The near list (Simulator::build_near) was made again between builds, so the pair loop
+  // visited only part of the rows, and still found every contact the reference found (whose
+  // skin 0 makes its near list the whole rows).
+  BOOST_CHECK_GT(grid.near_builds(), 2 * grid.neighbour_builds());
+  BOOST_CHECK_LT(grid.near_slots(), grid.pair_slots());
   BOOST_CHECK_GT(compared, 40000u);
   BOOST_CHECK_LE(worst_spring, spring_tol);
   BOOST_CHECK_LE(worst_x, x_tol);

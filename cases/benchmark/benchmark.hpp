@@ -79,7 +79,9 @@ struct Result {
   double particle_steps_per_second = 0;
   double contacts_per_grain = 0;  // (2 grain-grain + grain-wall contacts) / N, at the end
   double slots_per_grain = 0;     // candidate pairs of the neighbour list per grain
+  double near_slots_per_grain = 0;  // of which in the near list (what the pair loop visits), at the end
   long builds = 0;                // neighbour builds in the timed loop
+  long near_builds = 0;           // near lists made in the timed loop
   double bytes_per_grain = 0, bytes_per_slot = 0;
   double kinetic_energy_start = 0, kinetic_energy_end = 0;
   double max_overlap = 0;         // over the contacts at the end, in m
@@ -90,9 +92,10 @@ template <class Model, class Sim>
 double bytes_per_grain(const Sim& sim) {
   const Particles& p = sim.particles;
   const std::size_t vecs = p.x.size() + p.v.size() + p.w.size() + p.f.size() + p.t.size() + p.v_old.size() +
-                           p.w_old.size() + p.v_rate.size() + p.w_rate.size() + p.x_build.size();
+                           p.w_old.size() + p.v_rate.size() + p.w_rate.size() + p.x_build.size() +
+                           p.x.size();  // the near list's positions (Simulator::build_near)
   const std::size_t bytes = vecs * sizeof(Vec3) + (p.R.size() + p.m.size() + p.I.size() + p.inv_m.size() + p.inv_I.size()) * sizeof(double) +
-                            p.id.size() * sizeof(std::uint32_t);
+                            2 * p.id.size() * sizeof(std::uint32_t);  // ids, near-list row starts
   return double(bytes) / p.size();
 }
 
@@ -130,7 +133,7 @@ Result run(const Config& cfg, Progress&& progress, Hook&& hook = {}) {
   sim.require_finite();
   if (sim.steps > 0) r.stability.add(sim.require_stable_scene(), cfg.dt);
   r.kinetic_energy_start = sim.kinetic_energy();
-  const long builds0 = sim.neighbour_builds();
+  const long builds0 = sim.neighbour_builds(), near_builds0 = sim.near_builds();
   const auto t0 = std::chrono::steady_clock::now();
   const std::clock_t c0 = std::clock();
   // In chunks that end at multiples of 64 steps and at the hook's --max-steps, where the hook
@@ -149,9 +152,11 @@ Result run(const Config& cfg, Progress&& progress, Hook&& hook = {}) {
   hook(sim);
   r.steps = cfg.steps;
   r.builds = sim.neighbour_builds() - builds0;
+  r.near_builds = sim.near_builds() - near_builds0;
   r.particle_steps_per_second = double(r.grains) * r.steps / r.seconds;
   r.contacts_per_grain = double(2 * sim.pair_contact_count() + sim.wall_contact_count()) / r.grains;
   r.slots_per_grain = double(sim.pair_slots()) / r.grains;
+  r.near_slots_per_grain = double(sim.near_slots()) / r.grains;
   r.bytes_per_grain = bytes_per_grain<Model>(sim);
   r.bytes_per_slot = double(sim.bytes_per_slot());
   r.kinetic_energy_end = sim.kinetic_energy();
