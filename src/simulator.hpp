@@ -623,6 +623,10 @@ class Simulator {
   // each other), and a loop over 8192 grains or slots takes 0.1 - 0.5 ms.
   static constexpr long parallel_grains = 8192, parallel_slots = 8192;
   static constexpr std::uint32_t prefetch_ahead = DEM_PREFETCH;
+  // Slot records larger than this (the paper's model: 208 bytes) are prefetched too: with the
+  // near list's gaps in the stream, that gained 1.12 - 1.15 at 80k and 320k; for the smaller
+  // records (Walton 144, viscoelastic 80) it lost 1 - 3 % (README, "Prefetch").
+  static constexpr std::size_t prefetch_record_above = 192;
 
   using Table = ContactTable<SlotState>;
   Table pairs_, walls_;
@@ -686,9 +690,9 @@ class Simulator {
   // predictor could learn, is now nearly always taken. Which slots it visits changes nothing
   // else: a skipped slot adds nothing, the others are visited in the same order, so results
   // are bitwise those of the whole rows, however often the list is made (a restart makes it
-  // anew). A quarter of the skin: at the bed's speeds a new list every ~2000 steps, at 1 m/s
-  // one every ~6 steps of 2 us (a pass over the candidates, ~10 % of a step). Skin 0 (lists
-  // rebuilt every step): every candidate slot, no criterion.
+  // anew). A quarter of the skin: on the settled benchmark bed a new list every ~200 steps, at
+  // 1 m/s one every ~6 steps of 2 us (each a pass over the candidates). Skin 0 (lists rebuilt
+  // every step): every candidate slot, no criterion.
   //   How far a grain has moved since the list was made is bounded by the sum over the drifts
   // of h times the largest speed (the drift finds it in the pass it makes anyway): no
   // positions to keep and read, which at 80k grains cost 3 - 4 % of a step; the bound is
@@ -1091,7 +1095,11 @@ class Simulator {
         SlotState& c = rec[e];
         if constexpr (!Wall) {
           if (k + prefetch_ahead < n_visit) {
-            const std::uint32_t q = other[visit[k + prefetch_ahead]];
+            const std::uint32_t ea = visit[k + prefetch_ahead], q = other[ea];
+            if constexpr (sizeof(SlotState) > prefetch_record_above) {  // README, "Prefetch"
+              const char* r = reinterpret_cast<const char*>(rec + ea);
+              for (std::size_t b = 0; b < sizeof(SlotState); b += 64) __builtin_prefetch(r + b, 1);
+            }
             __builtin_prefetch(p.x + q);
             __builtin_prefetch(p.v + q);
             if constexpr (rotation) __builtin_prefetch(p.w + q);
