@@ -128,31 +128,6 @@ inline std::array<double, 2> max2_over_index(long n, long threshold, Body&& body
   return range(0, n);
 }
 
-// The largest body(k) for k in [0, n) (>= 0), threaded like for_each_index.
-template <class Body>
-inline double max_over_index(long n, long threshold, Body&& body) {
-  auto range = [&](long first, long last) DEM_ONE_COPY {
-    double worst = 0;
-    for (long k = first; k < last; ++k) worst = std::max(worst, body(k));
-    return worst;
-  };
-  double worst = 0;
-#ifdef _OPENMP
-  if (n > threshold) {
-#pragma omp parallel reduction(max : worst)
-    {
-      const long t = omp_get_thread_num(), T = omp_get_num_threads();
-      worst = range(block_begin(n, t, T), block_begin(n, t + 1, T));
-    }
-    return worst;
-  }
-#else
-  (void)threshold;
-#endif
-  worst = range(0, n);
-  return worst;
-}
-
 // The hook of a case that observes nothing.
 struct NoHook {
   template <class Sim>
@@ -698,6 +673,12 @@ class Simulator {
   // positions to keep and read, which at 80k grains cost 3 - 4 % of a step; the bound is
   // looser than the true displacement, so the list is made somewhat more often.
   double near_skin() const { return 0.25 * skin; }
+  // The shift of each of the 27 periodic images (particles.hpp, image_shift), for table lookups.
+  std::array<Vec3, 27> image_shifts() const {
+    std::array<Vec3, 27> shift;
+    for (std::uint8_t k = 0; k < 27; ++k) shift[k] = image_shift(k, box.length());
+    return shift;
+  }
   bool needs_near_build() const {
     if (!near_ok_) return true;
     const double s = 0.9 * near_skin();  // 10 % margin for the round-off of the distances
@@ -706,8 +687,7 @@ class Simulator {
   void build_near() {
     const Particles& p = particles;
     const std::size_t n = pairs_.grains();
-    std::array<Vec3, 27> shift;
-    for (std::uint8_t k = 0; k < 27; ++k) shift[k] = image_shift(k, box.length());
+    const std::array<Vec3, 27> shift = image_shifts();
     const double s_in = near_skin();
     near_start_.assign(n + 1, 0);
     near_slot_.clear();
@@ -719,7 +699,9 @@ class Simulator {
         Vec3 d = p.x[j] - p.x[i];
         if constexpr (any_periodic) d += shift[pairs_.rows.image[e]];
         const double reach = p.R[i] + p.R[j] + s_in;
-        // A contact stays listed whatever its distance (the loop must see it close).
+        // A contact stays listed whatever its distance (the loop must see it close). Skin 0:
+        // every slot, though the touching ones would do (rows are then rebuilt whenever
+        // anything moves), so that a skin-0 reference (test_dense) bypasses this test.
         if (s_in <= 0.0 || d.squaredNorm() < reach * reach || pairs_.on[e]) near_slot_.push_back(e);
       }
     }
@@ -1024,8 +1006,7 @@ class Simulator {
   template <bool Wall>
   void evaluate_slots(Table& T, std::vector<Record>& closed) {
     const long n = static_cast<long>(T.grains());
-    std::array<Vec3, 27> shift;  // the periodic images, looked up per slot
-    for (std::uint8_t k = 0; k < 27; ++k) shift[k] = image_shift(k, box.length());
+    const std::array<Vec3, 27> shift = image_shifts();  // looked up per slot
     // The first slot (lowest index) where grains go through each other, times 2, plus 1 when
     // it is because the normal turned: a deterministic choice for the error message.
     std::uint64_t bad = std::numeric_limits<std::uint64_t>::max();
