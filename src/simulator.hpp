@@ -531,7 +531,8 @@ class Simulator {
       return std::array<double, 2>{(p.x[k] - p.x_build[k]).squaredNorm(), p.v[k].squaredNorm()};
     });
     moved2_ = moved[0];
-    near_moved_ += std::abs(h) * std::sqrt(moved[1]);
+    speed_ = std::sqrt(moved[1]);
+    near_moved_ += std::abs(h) * speed_;
   }
   // Velocity at the time the next forces act, for velocity-dependent forces: v + h F/m with
   // last step's F. After the first half kick this is v(t) + dt a(t) = v(t+dt) + O(dt^2), so a
@@ -573,7 +574,8 @@ class Simulator {
       };
       const std::array<double, 2> moved = max2_over_index(n, parallel_grains, body);
       moved2_ = moved[0];
-      near_moved_ += std::abs(h) * std::sqrt(moved[1]);
+      speed_ = std::sqrt(moved[1]);
+      near_moved_ += std::abs(h) * speed_;
     }
   }
   void compute_forces_then_kick(double h) {
@@ -624,10 +626,13 @@ class Simulator {
   double closed_work_ = 0, gravity_work_ = 0;
   double spring_dt_ = 0;  // time over which springs move in this evaluation (0 at t = 0)
   double moved2_ = 0;     // largest squared displacement since the last build
-  // The near list (build_near): per grain, its row's slots within near_skin() of touching, in
+  // The near list (build_near): per grain, its row's slots within near_skin_ of touching, in
   // slot order; a bound on how far any grain has moved since it was made.
   std::vector<std::uint32_t> near_start_, near_slot_;
+  std::vector<std::uint8_t> near_keep_;  // per slot, while the list is made
   double near_moved_ = 0;
+  double near_skin_ = 0;  // the skin of the list as made (choose_near_skin)
+  double speed_ = 0;      // the largest speed of the last drift
   bool near_ok_ = false;
   long near_builds_ = 0;
   long builds_ = 0;
@@ -665,14 +670,24 @@ class Simulator {
   // predictor could learn, is now nearly always taken. Which slots it visits changes nothing
   // else: a skipped slot adds nothing, the others are visited in the same order, so results
   // are bitwise those of the whole rows, however often the list is made (a restart makes it
-  // anew). A quarter of the skin: on the settled benchmark bed a new list every ~200 steps, at
-  // 1 m/s one every ~6 steps of 2 us (each a pass over the candidates). Skin 0 (lists rebuilt
-  // every step): every candidate slot, no criterion.
+  // anew). Skin 0 (lists rebuilt every step): every candidate slot, no criterion.
   //   How far a grain has moved since the list was made is bounded by the sum over the drifts
   // of h times the largest speed (the drift finds it in the pass it makes anyway): no
   // positions to keep and read, which at 80k grains cost 3 - 4 % of a step; the bound is
   // looser than the true displacement, so the list is made somewhat more often.
-  double near_skin() const { return 0.25 * skin; }
+  //   Its skin is chosen anew each time, from the largest speed of the last drift, so that at
+  // that speed the list lasts near_life steps: a thinner list visits fewer slots, but is made
+  // more often (a pass over the candidates). On the settled benchmark bed (largest speed
+  // about 3 cm/s) fixed skins of 0.03, 0.06, 0.12, 0.25 and 0.5 of the row skin (lists
+  // lasting about 25, 50, 100, 200 and 500 steps) ran at 1.04 - 1.07, 1.04 - 1.05, 1.00 -
+  // 1.02, 1 and 0.96 - 0.98 the rate of 0.25 (README, "The near list"). Between near_floor
+  // (grains at rest) and near_cap (fast grains: 1 m/s at dt = 2 us gives the cap, a list
+  // every ~6 steps).
+  static constexpr double near_life = 40, near_floor = 0.03, near_cap = 0.25;
+  double choose_near_skin() const {
+    const double s = 2.0 * near_life * std::abs(dt) * speed_ / 0.9;
+    return std::clamp(s, near_floor * skin, near_cap * skin);
+  }
   // The shift of each of the 27 periodic images (particles.hpp, image_shift), for table lookups.
   std::array<Vec3, 27> image_shifts() const {
     std::array<Vec3, 27> shift;
@@ -681,31 +696,47 @@ class Simulator {
   }
   bool needs_near_build() const {
     if (!near_ok_) return true;
-    const double s = 0.9 * near_skin();  // 10 % margin for the round-off of the distances
+    const double s = 0.9 * near_skin_;  // 10 % margin for the round-off of the distances
     return s > 0.0 && 2.0 * near_moved_ > s;
   }
+  // Threaded in two passes over the rows (which slots, then where they go), so that the
+  // list is the same for any number of threads.
   void build_near() {
     const Particles& p = particles;
-    const std::size_t n = pairs_.grains();
+    const long n = static_cast<long>(pairs_.grains());
     const std::array<Vec3, 27> shift = image_shifts();
-    const double s_in = near_skin();
+    const double s_in = near_skin_ = choose_near_skin();
+    const std::uint32_t* row = pairs_.rows.row.data();
+    const std::uint32_t* other = pairs_.rows.other.data();
+    const std::uint8_t* image = pairs_.rows.image.data();
+    const std::uint8_t* on = pairs_.on.data();
+    near_keep_.resize(pairs_.slots());
     near_start_.assign(n + 1, 0);
-    near_slot_.clear();
-    near_slot_.reserve(pairs_.slots());
-    for (std::size_t i = 0; i < n; ++i) {
-      near_start_[i] = static_cast<std::uint32_t>(near_slot_.size());
-      for (std::uint32_t e = pairs_.rows.row[i]; e < pairs_.rows.row[i + 1]; ++e) {
-        const std::uint32_t j = pairs_.rows.other[e];
+    std::uint8_t* keep = near_keep_.data();
+    std::uint32_t* start = near_start_.data();
+    for_each_index(n, parallel_grains, [&](long i) DEM_INLINED {
+      std::uint32_t count = 0;
+      for (std::uint32_t e = row[i]; e < row[i + 1]; ++e) {
+        const std::uint32_t j = other[e];
         Vec3 d = p.x[j] - p.x[i];
-        if constexpr (any_periodic) d += shift[pairs_.rows.image[e]];
+        if constexpr (any_periodic) d += shift[image[e]];
         const double reach = p.R[i] + p.R[j] + s_in;
         // A contact stays listed whatever its distance (the loop must see it close). Skin 0:
         // every slot, though the touching ones would do (rows are then rebuilt whenever
         // anything moves), so that a skin-0 reference (test_dense) bypasses this test.
-        if (s_in <= 0.0 || d.squaredNorm() < reach * reach || pairs_.on[e]) near_slot_.push_back(e);
+        keep[e] = s_in <= 0.0 || d.squaredNorm() < reach * reach || on[e];
+        count += keep[e];
       }
-    }
-    near_start_[n] = static_cast<std::uint32_t>(near_slot_.size());
+      start[i + 1] = count;
+    });
+    for (long i = 0; i < n; ++i) start[i + 1] += start[i];
+    near_slot_.resize(start[n]);
+    std::uint32_t* slot = near_slot_.data();
+    for_each_index(n, parallel_grains, [&](long i) DEM_INLINED {
+      std::uint32_t k = start[i];
+      for (std::uint32_t e = row[i]; e < row[i + 1]; ++e)
+        if (keep[e]) slot[k++] = e;
+    });
     near_moved_ = 0;
     near_ok_ = true;
     ++near_builds_;

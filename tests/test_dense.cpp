@@ -44,9 +44,12 @@ struct Walled : SceneTraits {  // a box of five walls
 // n grains of radius R0 (1 +- 0.05) in an L x L box over a floor (periodic sideways, or
 // walled), on a simple cubic lattice of spacing 2 R0 (10 x 10 per layer), jittered: about half
 // the lattice neighbours overlap, by up to a tenth of R0. Random velocities (0.5 m/s) and
-// spins; `large` grains of radius 3 R0 above them; gravity.
+// spins; `large` grains of radius 3 R0 above them; gravity. Gentle: velocities, spins and jitter
+// a twentieth of those, radii 0.95 R0 (1 +- 0.05): nothing overlaps at first (gaps of 0.005 -
+// 0.195 R0), grains touch at a few cm/s.
 template <class Sim>
-void fill(Sim& sim, int n, int large, std::uint32_t seed) {
+void fill(Sim& sim, int n, int large, std::uint32_t seed, bool gentle = false) {
+  const double speed = gentle ? 0.05 : 1.0, shrink = gentle ? 0.95 : 1.0;
   std::mt19937 rng(seed);
   std::uniform_real_distribution<double> u01(0.0, 1.0), sym(-1.0, 1.0);
   const double R0 = 1e-3, L = 20 * R0, a = L / 10;
@@ -62,12 +65,12 @@ void fill(Sim& sim, int n, int large, std::uint32_t seed) {
   }
   auto add = [&](const Vec3& x, double R) {
     const double m = 2500 * 4.0 / 3.0 * pi * R * R * R;
-    sim.particles.add(x, R, m, 0.5 * Vec3(sym(rng), sym(rng), sym(rng)), 50 * Vec3(sym(rng), sym(rng), sym(rng)));
+    sim.particles.add(x, R, m, speed * 0.5 * Vec3(sym(rng), sym(rng), sym(rng)), speed * 50 * Vec3(sym(rng), sym(rng), sym(rng)));
   };
   for (int k = 0; k < n; ++k) {
     const int ix = k % 10, iy = k / 10 % 10, iz = k / 100;
-    const Vec3 jitter = 0.01 * R0 * Vec3(sym(rng), sym(rng), sym(rng));
-    add(Vec3((ix + 0.5) * a, (iy + 0.5) * a, 1.05 * R0 + iz * a) + jitter, R0 * (1 + 0.05 * sym(rng)));
+    const Vec3 jitter = speed * 0.01 * R0 * Vec3(sym(rng), sym(rng), sym(rng));
+    add(Vec3((ix + 0.5) * a, (iy + 0.5) * a, (gentle ? 1.0 : 1.05) * R0 + iz * a) + jitter, shrink * R0 * (1 + 0.05 * sym(rng)));
   }
   const double top = 1.05 * R0 + (n / 100 + 1) * a;
   for (int k = 0; k < large; ++k)
@@ -108,17 +111,21 @@ double distance(const Sim& sim, const Vec3& a, const Vec3& b) {
 }
 
 template <class Model, template <class> class Scene>
-void same_contacts_as_all_pairs(long resort_every, double spring_tol, double x_tol) {
-  Simulator<Model, Scene<CellGrid>> grid(Model::Params::calibrate(spec()), 1e-6);
-  Simulator<Model, Scene<AllPairs>> brute(Model::Params::calibrate(spec()), 1e-6);
-  fill(grid, 600, 3, 7);
-  fill(brute, 600, 3, 7);
+void same_contacts_as_all_pairs(long resort_every, double spring_tol, double x_tol, bool gentle = false,
+                                long min_builds = 6, std::size_t min_compared = 40000) {
+  const double dt = gentle ? 2e-6 : 1e-6;  // gentle: t_c / 50, the benchmark's step
+  const int steps = gentle ? 8000 : 1000;   // 16 ms: the layers land on the floor and on each other
+  Simulator<Model, Scene<CellGrid>> grid(Model::Params::calibrate(spec()), dt);
+  Simulator<Model, Scene<AllPairs>> brute(Model::Params::calibrate(spec()), dt);
+  fill(grid, 600, 3, 7, gentle);
+  fill(brute, 600, 3, 7, gentle);
   grid.skin = 0.05e-3;
   brute.skin = 0.0;  // rebuilt every step: candidates are exactly the overlapping pairs
   grid.resort_every = resort_every;
   std::size_t compared = 0, max_contacts = 0;
   double worst_spring = 0, worst_x = 0;
-  for (int step = 0; step < 1000; ++step) {
+  double fastest = 0;
+  for (int step = 0; step < steps; ++step) {
     grid.step();
     brute.step();
     const auto a = contacts_by_id(grid), b = contacts_by_id(brute);
@@ -130,6 +137,7 @@ void same_contacts_as_all_pairs(long resort_every, double spring_tol, double x_t
       ++compared;
     }
     max_contacts = std::max(max_contacts, a.size());
+    for (const Vec3& v : grid.particles.v) fastest = std::max(fastest, v.norm());
   }
   for (std::size_t k = 0; k < grid.particles.size(); ++k)
     worst_x = std::max(worst_x, distance(grid, grid.particles.x[k], brute.particles.x[brute.index_of(grid.particles.id[k])]));
@@ -138,14 +146,15 @@ void same_contacts_as_all_pairs(long resort_every, double spring_tol, double x_t
                                  << " grid builds, " << grid.near_builds() << " near lists, up to "
                                  << max_contacts << " contacts, " << compared
                                  << " compared; largest spring difference " << worst_spring
-                                 << " m, largest position difference " << worst_x << " m");
-  BOOST_CHECK_GT(grid.neighbour_builds(), 5);  // the lists were rebuilt, histories moved
+                                 << " m, largest position difference " << worst_x << " m; fastest grain "
+                                 << fastest << " m/s");
+  BOOST_CHECK_GE(grid.neighbour_builds(), min_builds);  // the lists were rebuilt, histories moved
   // The near list (Simulator::build_near) was made again between builds, so the pair loop
   // visited only part of the rows, and still found every contact the reference found (whose
   // skin 0 makes its near list the whole rows).
   BOOST_CHECK_GT(grid.near_builds(), 2 * grid.neighbour_builds());
   BOOST_CHECK_LT(grid.near_slots(), grid.pair_slots());
-  BOOST_CHECK_GT(compared, 40000u);
+  BOOST_CHECK_GE(compared, min_compared);
   BOOST_CHECK_LE(worst_spring, spring_tol);
   BOOST_CHECK_LE(worst_x, x_tol);
 }
@@ -165,6 +174,15 @@ BOOST_AUTO_TEST_CASE(grid_finds_the_contacts_of_all_pairs) {
 // contact network over 1000 steps (10 t_c): we see up to 3e-16 m on springs of ~1e-6 m and
 // 6e-16 m on positions (printed). 1e-13 m and 1e-12 m leave two to three orders of margin and
 // still catch any real history mix-up (a spring lost or swapped differs by >= 1e-9 m).
+// Slow grains (a twentieth of the speeds above: 2.5 cm/s, the benchmark bed's largest speed is
+// about 3 cm/s): the near list's skin follows the largest speed (Simulator::choose_near_skin),
+// here a few times thinner than above, and the lists are made again from the drifts' bound on
+// how far grains went, while the rows are rebuilt only once or twice. A bound too small (a
+// squared speed for the speed, a skin kept from an earlier list) skips pairs that close in.
+BOOST_AUTO_TEST_CASE(slow_grains_near_list_finds_the_contacts_of_all_pairs) {
+  same_contacts_as_all_pairs<Viscoelastic, Walled>(0, 0.0, 0.0, true, 1, 10000);
+}
+
 BOOST_AUTO_TEST_CASE(periodic_grid_and_resorting_change_only_round_off) {
   same_contacts_as_all_pairs<Walton, Periodic>(0, 1e-13, 1e-12);
   same_contacts_as_all_pairs<Viscoelastic, Periodic>(2, 1e-13, 1e-12);
