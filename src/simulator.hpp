@@ -600,10 +600,12 @@ class Simulator {
   // each other), and a loop over 8192 grains or slots takes 0.1 - 0.5 ms.
   static constexpr long parallel_grains = 8192, parallel_slots = 8192;
   static constexpr std::uint32_t prefetch_ahead = DEM_PREFETCH;
-  // Slot records larger than this (the paper's model: 208 bytes) are prefetched too: with the
-  // near list's gaps in the stream, that gained 1.12 - 1.15 at 80k and 320k; for the smaller
-  // records (Walton 144, viscoelastic 80) it lost 1 - 3 % (README, "Prefetch").
-  static constexpr std::size_t prefetch_record_above = 192;
+  // Slot records larger than this (the paper's model: 208 bytes, Walton's 144) are prefetched
+  // too: with the near list's gaps in the stream, that gained the paper's model 1.12 - 1.15 at
+  // 80k and 320k, and Walton 1.04 - 1.08 there once the near list got thinner (2.5 of 3.9
+  // slots per grain); the viscoelastic records (80 bytes) lose 0 - 2 % with it (README,
+  // "Prefetch").
+  static constexpr std::size_t prefetch_record_above = 128;
 
   using Table = ContactTable<SlotState>;
   Table pairs_, walls_;
