@@ -309,9 +309,11 @@ class Simulator {
     if constexpr (any_periodic) x += image_shift(c.image, box.length());
     return x;
   }
-  // Memory the contact table holds, per slot (record + exchange + indices).
+  // Memory the contact table holds, per slot: record, exchange, three indices (partner, column
+  // slot, near slot), three bytes (in contact, scattered directly, kept by the near list) and
+  // the periodic image.
   static constexpr std::size_t bytes_per_slot() {
-    return sizeof(SlotState) + sizeof(Exchange) + sizeof(std::uint32_t) * 3 + (any_periodic ? 1 : 0);
+    return sizeof(SlotState) + sizeof(Exchange) + sizeof(std::uint32_t) * 3 + 3 + (any_periodic ? 1 : 0);
   }
 
   // False once a position or velocity is no longer finite. Cases check it now and then and
@@ -602,7 +604,7 @@ class Simulator {
   static constexpr std::uint32_t prefetch_ahead = DEM_PREFETCH;
   // Slot records larger than this (the paper's model: 208 bytes, Walton's 144) are prefetched
   // too: with the near list's gaps in the stream, that gained the paper's model 1.12 - 1.15 at
-  // 80k and 320k, and Walton 1.04 - 1.08 there once the near list got thinner (2.5 of 3.9
+  // 80k and 320k, and Walton 1.06 - 1.09 there once the near list got thinner (2.5 of 3.9
   // slots per grain); the viscoelastic records (80 bytes) lose 0 - 2 % with it (README,
   // "Prefetch").
   static constexpr std::size_t prefetch_record_above = 128;
@@ -681,10 +683,10 @@ class Simulator {
   // that speed the list lasts near_life steps: a thinner list visits fewer slots, but is made
   // more often (a pass over the candidates). On the settled benchmark bed (largest speed
   // about 3 cm/s) fixed skins of 0.03, 0.06, 0.12, 0.25 and 0.5 of the row skin (lists
-  // lasting about 25, 50, 100, 200 and 500 steps) ran at 1.04 - 1.07, 1.04 - 1.05, 1.00 -
-  // 1.02, 1 and 0.96 - 0.98 the rate of 0.25 (README, "The near list"). Between near_floor
-  // (grains at rest) and near_cap (fast grains: 1 m/s at dt = 2 us gives the cap, a list
-  // every ~6 steps).
+  // lasting about 25, 50, 100, 200 and 500 steps) ran at 1.03 - 1.11 (a noisy round), 1.04 -
+  // 1.05, 1.00 - 1.02, 1 and 0.96 - 0.98 the rate of 0.25 (README, Architecture). Between
+  // near_floor (grains at rest) and near_cap (fast grains: 1 m/s at dt = 2 us gives the cap,
+  // a list every ~6 steps).
   static constexpr double near_life = 40, near_floor = 0.03, near_cap = 0.25;
   double choose_near_skin() const {
     const double s = 2.0 * near_life * std::abs(dt) * speed_ / 0.9;

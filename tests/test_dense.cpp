@@ -44,12 +44,42 @@ struct Walled : SceneTraits {  // a box of five walls
 // n grains of radius R0 (1 +- 0.05) in an L x L box over a floor (periodic sideways, or
 // walled), on a simple cubic lattice of spacing 2 R0 (10 x 10 per layer), jittered: about half
 // the lattice neighbours overlap, by up to a tenth of R0. Random velocities (0.5 m/s) and
-// spins; `large` grains of radius 3 R0 above them; gravity. Gentle: velocities, spins and jitter
-// a twentieth of those, radii 0.95 R0 (1 +- 0.05): nothing overlaps at first (gaps of 0.005 -
-// 0.195 R0), grains touch at a few cm/s.
+// spins; `large` grains of radius 3 R0 above them; gravity.
+//   Gentle (gentle_lattice): velocities, spins and jitter a twentieth of those, radii 0.95 R0
+// (1 +- 0.05), the lowest layer 0.05 R0 lower: nothing overlaps at first (gaps of 0.005 -
+// 0.195 R0), grains touch at a few cm/s. Those grains are made by one function, not a
+// template: two simulators of different types compared bit for bit must start from the same
+// bits, and two instances of the same arithmetic with factors known only at run time were
+// contracted into FMA differently by the mutation runner's -O1 builds.
+struct Start {
+  Vec3 x;
+  double R, m;
+  Vec3 v, w;
+};
+void put(std::vector<Start>& out, const Vec3& x, double R, double m, const Vec3& v, const Vec3& w) {
+  out.push_back(Start{x, R, m, v, w});
+}
+[[gnu::noinline]] std::vector<Start> gentle_lattice(int n, int large, std::uint32_t seed) {
+  std::mt19937 rng(seed);
+  std::uniform_real_distribution<double> u01(0.0, 1.0), sym(-1.0, 1.0);
+  const double R0 = 1e-3, L = 20 * R0, a = L / 10;
+  std::vector<Start> out;
+  auto add = [&](const Vec3& x, double R) {
+    const double m = 2500 * 4.0 / 3.0 * pi * R * R * R;
+    put(out, x, R, m, 0.025 * Vec3(sym(rng), sym(rng), sym(rng)), 2.5 * Vec3(sym(rng), sym(rng), sym(rng)));
+  };
+  for (int k = 0; k < n; ++k) {
+    const int ix = k % 10, iy = k / 10 % 10, iz = k / 100;
+    const Vec3 jitter = 0.0005 * R0 * Vec3(sym(rng), sym(rng), sym(rng));
+    add(Vec3((ix + 0.5) * a, (iy + 0.5) * a, R0 + iz * a) + jitter, 0.95 * R0 * (1 + 0.05 * sym(rng)));
+  }
+  const double top = 1.05 * R0 + (n / 100 + 1) * a;
+  for (int k = 0; k < large; ++k)
+    add(Vec3(3 * R0 + (L - 6 * R0) * u01(rng), 3 * R0 + (L - 6 * R0) * u01(rng), top + 3 * R0 + 6.5 * R0 * k), 3 * R0);
+  return out;
+}
 template <class Sim>
 void fill(Sim& sim, int n, int large, std::uint32_t seed, bool gentle = false) {
-  const double speed = gentle ? 0.05 : 1.0, shrink = gentle ? 0.95 : 1.0;
   std::mt19937 rng(seed);
   std::uniform_real_distribution<double> u01(0.0, 1.0), sym(-1.0, 1.0);
   const double R0 = 1e-3, L = 20 * R0, a = L / 10;
@@ -63,14 +93,18 @@ void fill(Sim& sim, int n, int large, std::uint32_t seed, bool gentle = false) {
     sim.walls.push_back(Wall{Vec3(L, L, 0), -Vec3::UnitX(), L});
     sim.walls.push_back(Wall{Vec3(L, L, 0), -Vec3::UnitY(), L});
   }
+  if (gentle) {
+    for (const Start& g : gentle_lattice(n, large, seed)) sim.particles.add(g.x, g.R, g.m, g.v, g.w);
+    return;
+  }
   auto add = [&](const Vec3& x, double R) {
     const double m = 2500 * 4.0 / 3.0 * pi * R * R * R;
-    sim.particles.add(x, R, m, speed * 0.5 * Vec3(sym(rng), sym(rng), sym(rng)), speed * 50 * Vec3(sym(rng), sym(rng), sym(rng)));
+    sim.particles.add(x, R, m, 0.5 * Vec3(sym(rng), sym(rng), sym(rng)), 50 * Vec3(sym(rng), sym(rng), sym(rng)));
   };
   for (int k = 0; k < n; ++k) {
     const int ix = k % 10, iy = k / 10 % 10, iz = k / 100;
-    const Vec3 jitter = speed * 0.01 * R0 * Vec3(sym(rng), sym(rng), sym(rng));
-    add(Vec3((ix + 0.5) * a, (iy + 0.5) * a, (gentle ? 1.0 : 1.05) * R0 + iz * a) + jitter, shrink * R0 * (1 + 0.05 * sym(rng)));
+    const Vec3 jitter = 0.01 * R0 * Vec3(sym(rng), sym(rng), sym(rng));
+    add(Vec3((ix + 0.5) * a, (iy + 0.5) * a, 1.05 * R0 + iz * a) + jitter, R0 * (1 + 0.05 * sym(rng)));
   }
   const double top = 1.05 * R0 + (n / 100 + 1) * a;
   for (int k = 0; k < large; ++k)
@@ -174,13 +208,15 @@ BOOST_AUTO_TEST_CASE(grid_finds_the_contacts_of_all_pairs) {
 // contact network over 1000 steps (10 t_c): we see up to 3e-16 m on springs of ~1e-6 m and
 // 6e-16 m on positions (printed). 1e-13 m and 1e-12 m leave two to three orders of margin and
 // still catch any real history mix-up (a spring lost or swapped differs by >= 1e-9 m).
-// Slow grains (a twentieth of the speeds above: 2.5 cm/s, the benchmark bed's largest speed is
-// about 3 cm/s): the near list's skin follows the largest speed (Simulator::choose_near_skin),
-// here a few times thinner than above, and the lists are made again from the drifts' bound on
-// how far grains went, while the rows are rebuilt only once or twice. A bound too small (a
-// squared speed for the speed, a skin kept from an earlier list) skips pairs that close in.
+// Slow grains (fill's gentle case: at most 2.5 cm/s at first, the benchmark bed's largest
+// speed is about 3 cm/s): the layers land on the floor and on each other under gravity at up to
+// 17 cm/s over 8000 steps of t_c/50 (printed: 65 row builds, 338 near lists, up to 144
+// contacts). The near list's skin follows the largest speed (Simulator::choose_near_skin),
+// thinner than its cap below 7 cm/s, and the lists are made again from the drifts' bound on
+// how far grains went. A bound too small (the squared speed for the speed) skips pairs that
+// close in; the fast packings above let that through.
 BOOST_AUTO_TEST_CASE(slow_grains_near_list_finds_the_contacts_of_all_pairs) {
-  same_contacts_as_all_pairs<Viscoelastic, Walled>(0, 0.0, 0.0, true, 1, 10000);
+  same_contacts_as_all_pairs<Viscoelastic, Walled>(0, 0.0, 0.0, true, 10, 100000);
 }
 
 BOOST_AUTO_TEST_CASE(periodic_grid_and_resorting_change_only_round_off) {
