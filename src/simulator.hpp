@@ -532,6 +532,11 @@ class Simulator {
       p.x[k] += h * p.v[k];
       return std::array<double, 2>{(p.x[k] - p.x_build[k]).squaredNorm(), p.v[k].squaredNorm()};
     });
+    drifted(h, moved);
+  }
+  // What a drift by h found: the largest squared displacement since the last build and the
+  // largest squared speed; the near list's bound grows by h times that speed.
+  void drifted(double h, const std::array<double, 2>& moved) {
     moved2_ = moved[0];
     speed_ = std::sqrt(moved[1]);
     near_moved_ += std::abs(h) * speed_;
@@ -575,9 +580,7 @@ class Simulator {
         return std::array<double, 2>{(p.x[k] - p.x_build[k]).squaredNorm(), p.v[k].squaredNorm()};
       };
       const std::array<double, 2> moved = max2_over_index(n, parallel_grains, body);
-      moved2_ = moved[0];
-      speed_ = std::sqrt(moved[1]);
-      near_moved_ += std::abs(h) * speed_;
+      drifted(h, moved);
     }
   }
   void compute_forces_then_kick(double h) {
@@ -688,8 +691,9 @@ class Simulator {
   // near_floor (grains at rest) and near_cap (fast grains: 1 m/s at dt = 2 us gives the cap,
   // a list every ~6 steps).
   static constexpr double near_life = 40, near_floor = 0.03, near_cap = 0.25;
+  static constexpr double near_margin = 0.9;  // of the near skin: for the round-off of the distances
   double choose_near_skin() const {
-    const double s = 2.0 * near_life * std::abs(dt) * speed_ / 0.9;
+    const double s = 2.0 * near_life * std::abs(dt) * speed_ / near_margin;
     return std::clamp(s, near_floor * skin, near_cap * skin);
   }
   // The shift of each of the 27 periodic images (particles.hpp, image_shift), for table lookups.
@@ -700,7 +704,7 @@ class Simulator {
   }
   bool needs_near_build() const {
     if (!near_ok_) return true;
-    const double s = 0.9 * near_skin_;  // 10 % margin for the round-off of the distances
+    const double s = near_margin * near_skin_;
     return s > 0.0 && 2.0 * near_moved_ > s;
   }
   // Threaded in two passes over the rows (which slots, then where they go), so that the
