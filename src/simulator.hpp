@@ -80,7 +80,8 @@ constexpr I block_begin(I n, long t, long T) {
 template <class Body>
 inline void for_each_index(long n, long threshold, Body&& body) {
   auto range = [&](long first, long last) DEM_ONE_COPY {
-    for (long k = first; k < last; ++k) body(k);
+    std::remove_cvref_t<Body> b = body;  // a local copy: its captures can stay in registers
+    for (long k = first; k < last; ++k) b(k);
   };
 #ifdef _OPENMP
   if (n > threshold) {
@@ -97,30 +98,25 @@ inline void for_each_index(long n, long threshold, Body&& body) {
   range(0, n);
 }
 
-// The largest of each of the two values body(k) returns, for k in [0, n) (>= 0), threaded
-// like for_each_index (max is exact: any order gives the same bits).
+// The largest of the values body(k) returns, for k in [0, n) (>= 0), threaded like
+// for_each_index (max is exact: any order gives the same bits).
 template <class Body>
-inline std::array<double, 2> max2_over_index(long n, long threshold, Body&& body) {
+inline double max_over_index(long n, long threshold, Body&& body) {
   auto range = [&](long first, long last) DEM_ONE_COPY {
-    std::array<double, 2> worst{0.0, 0.0};
-    for (long k = first; k < last; ++k) {
-      const std::array<double, 2> b = body(k);
-      worst[0] = std::max(worst[0], b[0]);
-      worst[1] = std::max(worst[1], b[1]);
-    }
+    std::remove_cvref_t<Body> b = body;  // as in for_each_index
+    double worst = 0.0;
+    for (long k = first; k < last; ++k) worst = std::max(worst, b(k));
     return worst;
   };
-  double w0 = 0, w1 = 0;
 #ifdef _OPENMP
   if (n > threshold) {
-#pragma omp parallel reduction(max : w0, w1)
+    double w = 0;
+#pragma omp parallel reduction(max : w)
     {
       const long t = omp_get_thread_num(), T = omp_get_num_threads();
-      const std::array<double, 2> w = range(block_begin(n, t, T), block_begin(n, t + 1, T));
-      w0 = w[0];
-      w1 = w[1];
+      w = range(block_begin(n, t, T), block_begin(n, t + 1, T));
     }
-    return {w0, w1};
+    return w;
   }
 #else
   (void)threshold;
@@ -437,7 +433,7 @@ class Simulator {
     ar("sim/box", box); ar("sim/skin", skin); ar("sim/resort_every", resort_every);
     ar("sim/dt", dt); ar("sim/time", time); ar("sim/steps", steps);
     ar("sim/closed_work", closed_work_); ar("sim/gravity_work", gravity_work_);
-    ar("sim/spring_dt", spring_dt_); ar("sim/moved2", moved2_); ar("sim/builds", builds_);
+    ar("sim/spring_dt", spring_dt_); ar("sim/builds", builds_);
     ar("sim/restart_pending", restart_);
     for (auto [name, t] : {std::pair{"pairs", &pairs_}, std::pair{"wall_contacts", &walls_}}) {
       const std::string g = std::string(name) + "/";
@@ -446,6 +442,7 @@ class Simulator {
       ar(g + "col", t->col); ar(g + "col_slot", t->col_slot);
     }
     if constexpr (Archive::loading) {  // derived data: rebuilt at the next step
+      moved_bound_ = std::numeric_limits<double>::infinity();  // measured at the next step
       plan_ok_ = false;
       plan_threads_ = 0;
       where_.clear();
@@ -524,21 +521,21 @@ class Simulator {
     });
     if constexpr (ledger) book_kick(h);
   }
-  // x += h v; also the largest squared displacement since the last neighbour build.
+  // x += h v; also the largest speed, which bounds how far grains move.
   void drift(double h) {
     Particles& p = particles;
     const long n = static_cast<long>(p.size());
-    const std::array<double, 2> moved = max2_over_index(n, parallel_grains, [&](long k) {
+    const double speed2 = max_over_index(n, parallel_grains, [&](long k) {
       p.x[k] += h * p.v[k];
-      return std::array<double, 2>{(p.x[k] - p.x_build[k]).squaredNorm(), p.v[k].squaredNorm()};
+      return p.v[k].squaredNorm();
     });
-    drifted(h, moved);
+    drifted(h, speed2);
   }
-  // What a drift by h found: the largest squared displacement since the last build and the
-  // largest squared speed; the near list's bound grows by h times that speed.
-  void drifted(double h, const std::array<double, 2>& moved) {
-    moved2_ = moved[0];
-    speed_ = std::sqrt(moved[1]);
+  // What a drift by h found: the largest squared speed. The bounds on how far any grain has
+  // moved since the neighbour build and since the near list grow by h times that speed.
+  void drifted(double h, double speed2) {
+    speed_ = std::sqrt(speed2);
+    moved_bound_ += std::abs(h) * speed_;
     near_moved_ += std::abs(h) * speed_;
   }
   // Velocity at the time the next forces act, for velocity-dependent forces: v + h F/m with
@@ -568,19 +565,25 @@ class Simulator {
       Particles& p = particles;
       const long n = static_cast<long>(p.size());
       const double hk = 0.5 * h;
-      auto body = [&](long k) DEM_INLINED {
-        const double a = hk * p.inv_m[k];
-        p.v[k] += a * p.f[k];
-        if constexpr (rotation) p.w[k] += (hk * p.inv_I[k]) * p.t[k];
-        p.x[k] += h * p.v[k];
+      // The arrays' addresses in locals: read through the references, GCC 12 reloads each
+      // address from the vectors at every grain (it cannot tell a store of a velocity from
+      // one of a vector's pointers).
+      Vec3 *const x = p.x.data(), *const v = p.v.data(), *const w = p.w.data();
+      Vec3 *const vr = p.v_rate.data(), *const wr = p.w_rate.data();
+      const Vec3 *const f = p.f.data(), *const t = p.t.data();
+      const double *const inv_m = p.inv_m.data(), *const inv_I = p.inv_I.data();
+      auto body = [=](long k) DEM_INLINED {
+        const double a = hk * inv_m[k];
+        v[k] += a * f[k];
+        if constexpr (rotation) w[k] += (hk * inv_I[k]) * t[k];
+        x[k] += h * v[k];
         if constexpr (needs_rate) {
-          p.v_rate[k] = p.v[k] + a * p.f[k];
-          if constexpr (rotation) p.w_rate[k] = p.w[k] + (hk * p.inv_I[k]) * p.t[k];
+          vr[k] = v[k] + a * f[k];
+          if constexpr (rotation) wr[k] = w[k] + (hk * inv_I[k]) * t[k];
         }
-        return std::array<double, 2>{(p.x[k] - p.x_build[k]).squaredNorm(), p.v[k].squaredNorm()};
+        return v[k].squaredNorm();
       };
-      const std::array<double, 2> moved = max2_over_index(n, parallel_grains, body);
-      drifted(h, moved);
+      drifted(h, max_over_index(n, parallel_grains, body));
     }
   }
   void compute_forces_then_kick(double h) {
@@ -632,7 +635,9 @@ class Simulator {
   mutable std::vector<std::uint32_t> where_;
   double closed_work_ = 0, gravity_work_ = 0;
   double spring_dt_ = 0;  // time over which springs move in this evaluation (0 at t = 0)
-  double moved2_ = 0;     // largest squared displacement since the last build
+  // A bound on how far any grain has moved since the last build: the displacement last
+  // measured plus h times the largest speed of each drift since (needs_build).
+  double moved_bound_ = 0;
   // The near list (build_near): per grain, its row's slots within near_skin_ of touching, in
   // slot order; a bound on how far any grain has moved since it was made.
   std::vector<std::uint32_t> near_start_, near_slot_;
@@ -663,11 +668,23 @@ class Simulator {
     builds_ = 0;
   }
 
-  bool needs_build() const {
+  // A rebuild once some grain has moved more than skin / 2 since the last one (Verlet). The
+  // displacements are measured (a pass over the positions and those of the build) only when
+  // the bound from the speeds says one might be that large; the measurement then restarts
+  // the bound. So the rebuilds come at exactly the steps a measurement at every step would
+  // give, and a drift reads no positions of the build (at 20k grains, a third of its time).
+  bool needs_build() {
     if (builds_ == 0) return true;
     if (!Neighbours::rebuilds && !Scene::walls) return false;
-    return 4.0 * moved2_ > skin * skin;  // moved more than skin / 2
+    if (2.0 * moved_bound_ < bound_margin * skin) return false;
+    const Particles& p = particles;
+    const double moved2 = max_over_index(static_cast<long>(p.size()), parallel_grains,
+                                         [&](long k) DEM_INLINED { return (p.x[k] - p.x_build[k]).squaredNorm(); });
+    moved_bound_ = std::sqrt(moved2);
+    return 4.0 * moved2 > skin * skin;  // moved more than skin / 2
   }
+  // The bound triggers a measurement a little early, so that its round-off cannot delay one.
+  static constexpr double bound_margin = 0.999;
 
   // The near list: a second Verlet list inside the candidate rows, with a smaller skin. A
   // candidate slot farther than near_skin from touching when the list is made cannot touch
@@ -722,13 +739,15 @@ class Simulator {
     near_start_.assign(n + 1, 0);
     std::uint8_t* keep = near_keep_.data();
     std::uint32_t* start = near_start_.data();
-    for_each_index(n, parallel_grains, [&](long i) DEM_INLINED {
+    const Vec3 *const x = p.x.data(), *const sh = shift.data();
+    const double* const R = p.R.data();
+    for_each_index(n, parallel_grains, [=](long i) DEM_INLINED {
       std::uint32_t count = 0;
       for (std::uint32_t e = row[i]; e < row[i + 1]; ++e) {
         const std::uint32_t j = other[e];
-        Vec3 d = p.x[j] - p.x[i];
-        if constexpr (any_periodic) d += shift[image[e]];
-        const double reach = p.R[i] + p.R[j] + s_in;
+        Vec3 d = x[j] - x[i];
+        if constexpr (any_periodic) d += sh[image[e]];
+        const double reach = R[i] + R[j] + s_in;
         // A contact stays listed whatever its distance (the loop must see it close). Skin 0:
         // every slot, though the touching ones would do (rows are then rebuilt whenever
         // anything moves), so that a skin-0 reference (test_dense) bypasses this test.
@@ -740,7 +759,7 @@ class Simulator {
     for (long i = 0; i < n; ++i) start[i + 1] += start[i];
     near_slot_.resize(start[n]);
     std::uint32_t* slot = near_slot_.data();
-    for_each_index(n, parallel_grains, [&](long i) DEM_INLINED {
+    for_each_index(n, parallel_grains, [=](long i) DEM_INLINED {
       std::uint32_t k = start[i];
       for (std::uint32_t e = row[i]; e < row[i + 1]; ++e)
         if (keep[e]) slot[k++] = e;
@@ -793,7 +812,7 @@ class Simulator {
       });
     }
     p.x_build = p.x;
-    moved2_ = 0;
+    moved_bound_ = 0;
     ++builds_;
   }
 
@@ -1258,37 +1277,45 @@ class Simulator {
   void gather(double kick_h) {
     Particles& p = particles;
     const long n = static_cast<long>(p.size());
-    const Table& P = pairs_;
-    const Table& W = walls_;
-    for_each_index(n, parallel_grains, [&](long k) DEM_INLINED {
-      Vec3 F = Scene::gravity ? Vec3(p.m[k] * gravity) : Vec3::Zero();
-      F += own_force_[k];
+    // The arrays' addresses in locals, as in kick_drift.
+    const std::uint8_t* const on = pairs_.on.data();
+    const Exchange *const out = pairs_.out.data(), *const wall_out = walls_.out.data();
+    const std::uint32_t* const wall_row = walls_.rows.row.data();
+    const std::uint32_t *const mixed_start = mixed_start_.data(), *const mixed_slot = mixed_slot_.data();
+    const Vec3 *const own_force = own_force_.data(), *const own_arm = own_arm_.data();
+    Vec3 *const col_force = col_force_.data(), *const col_arm = col_arm_.data();
+    Vec3 *const f = p.f.data(), *const t = p.t.data(), *const v = p.v.data(), *const w = p.w.data();
+    const double *const m = p.m.data(), *const R = p.R.data(), *const inv_m = p.inv_m.data(), *const inv_I = p.inv_I.data();
+    const Vec3 g = gravity;
+    for_each_index(n, parallel_grains, [=](long k) DEM_INLINED {
+      Vec3 F = Scene::gravity ? Vec3(m[k] * g) : Vec3::Zero();
+      F += own_force[k];
       Vec3 arm = Vec3::Zero();
-      if constexpr (rotation && tangential) arm = own_arm_[k];
-      Vec3 cf = col_force_[k], ca = Vec3::Zero();
-      if constexpr (rotation && tangential) ca = col_arm_[k];
-      for (std::uint32_t s = mixed_start_[k]; s < mixed_start_[k + 1]; ++s) {
-        const std::uint32_t e = mixed_slot_[s];
-        if (!P.on[e]) continue;
-        cf += P.out[e].f;
-        if constexpr (rotation && tangential) ca += P.out[e].arm;
+      if constexpr (rotation && tangential) arm = own_arm[k];
+      Vec3 cf = col_force[k], ca = Vec3::Zero();
+      if constexpr (rotation && tangential) ca = col_arm[k];
+      for (std::uint32_t s = mixed_start[k]; s < mixed_start[k + 1]; ++s) {
+        const std::uint32_t e = mixed_slot[s];
+        if (!on[e]) continue;
+        cf += out[e].f;
+        if constexpr (rotation && tangential) ca += out[e].arm;
       }
       F += cf;
-      col_force_[k].setZero();  // ready for the next step's scatter
+      col_force[k].setZero();  // ready for the next step's scatter
       if constexpr (rotation && tangential) {
         arm += ca;
-        col_arm_[k].setZero();
+        col_arm[k].setZero();
       }
       if constexpr (Scene::walls)
-        for (std::uint32_t e = W.rows.row[k]; e < W.rows.row[k + 1]; ++e) {
-          F += W.out[e].f;
-          if constexpr (rotation && tangential) arm += W.out[e].arm;
+        for (std::uint32_t e = wall_row[k]; e < wall_row[k + 1]; ++e) {
+          F += wall_out[e].f;
+          if constexpr (rotation && tangential) arm += wall_out[e].arm;
         }
-      p.f[k] = F;
-      if constexpr (rotation) p.t[k] = p.R[k] * arm;
+      f[k] = F;
+      if constexpr (rotation) t[k] = R[k] * arm;
       if (kick_h != 0.0) {  // as kick(h), fused
-        p.v[k] += (kick_h * p.inv_m[k]) * p.f[k];
-        if constexpr (rotation) p.w[k] += (kick_h * p.inv_I[k]) * p.t[k];
+        v[k] += (kick_h * inv_m[k]) * f[k];
+        if constexpr (rotation) w[k] += (kick_h * inv_I[k]) * t[k];
       }
     });
   }
