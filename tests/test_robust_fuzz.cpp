@@ -4,6 +4,11 @@
 // 3 diagnosed failure, 4 limit), and a refusal must leave the earlier output unchanged.
 // Deterministic (fixed seed). Usage: test_robust_fuzz -- BIN_DIR
 #define BOOST_TEST_MODULE robust_fuzz
+// GCC 12 warns (-Wrestrict) inside libstdc++'s string concatenation as inlined here: a false
+// positive of that compiler (it bounds the copy by sizes near 2^63); nothing here overlaps.
+#if defined(__GNUC__) && !defined(__clang__)
+#pragma GCC diagnostic ignored "-Wrestrict"
+#endif
 #include <boost/test/unit_test.hpp>
 
 #include <algorithm>
