@@ -565,9 +565,9 @@ class Simulator {
       Particles& p = particles;
       const long n = static_cast<long>(p.size());
       const double hk = 0.5 * h;
-      // The arrays' addresses in locals: read through the references, GCC 12 reloads each
-      // address from the vectors at every grain (it cannot tell a store of a velocity from
-      // one of a vector's pointers).
+      // The arrays' addresses in locals: read through the references, GCC 12 reloaded each
+      // address from its vector at every grain (Eigen stores 3-vectors through SSE types,
+      // which may alias anything).
       Vec3 *const x = p.x.data(), *const v = p.v.data(), *const w = p.w.data();
       Vec3 *const vr = p.v_rate.data(), *const wr = p.w_rate.data();
       const Vec3 *const f = p.f.data(), *const t = p.t.data();
@@ -672,7 +672,8 @@ class Simulator {
   // displacements are measured (a pass over the positions and those of the build) only when
   // the bound from the speeds says one might be that large; the measurement then restarts
   // the bound. So the rebuilds come at exactly the steps a measurement at every step would
-  // give, and a drift reads no positions of the build (at 20k grains, a third of its time).
+  // give, and a drift reads no positions of the build (at 20k grains that read held a third
+  // of the drift's samples).
   bool needs_build() {
     if (builds_ == 0) return true;
     if (!Neighbours::rebuilds && !Scene::walls) return false;
