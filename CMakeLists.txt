@@ -9,8 +9,7 @@ if(NOT CMAKE_BUILD_TYPE)
 endif()
 # DEM_OPT: the Release optimisation. The mutation runner (tests/mutation/run) builds its scratch
 # copies at "-O1 -fexpensive-optimizations", which compiles a test translation unit up to 1.7x
-# faster than -O3 and still contracts a*b+c into FMA as -O2/-O3 do (plain -O1 does not); results
-# may still differ from -O3 in the last bits, far below every test's tolerance.
+# faster than -O3; with contraction off (below) they round as -O3 does.
 set(DEM_OPT "-O3" CACHE STRING "optimisation flags of Release builds")
 set(CMAKE_CXX_FLAGS_RELEASE "${DEM_OPT}")
 # The contact loop is arithmetic on 3-vectors: AVX and FMA shorten it by a quarter (measured by
@@ -22,6 +21,12 @@ if(DEM_NATIVE)
   add_compile_options(-march=native)
 endif()
 add_compile_options(-Wall -Wextra -Wpedantic)
+# Rounding fixed by the source (models/common.hpp, mul_add): no contraction of a*b + c into
+# FMA by the compiler, which chose differently for each template instance and each use of a
+# value; the hot loop writes its FMAs out. Eigen's own SIMD off: a 3-vector as a packet of two
+# and a scalar costs shuffles in every dot and cross product (README, "Rounding").
+add_compile_options(-ffp-contract=off)
+add_compile_definitions(EIGEN_DONT_VECTORIZE)
 # AddressSanitizer + UndefinedBehaviorSanitizer (issue 10): -DDEM_SANITIZE=ON, in its own build
 # folder; .ci/run runs the whole suite this way. Any report aborts the test.
 option(DEM_SANITIZE "build with -fsanitize=address,undefined" OFF)

@@ -27,6 +27,37 @@ namespace dem {
 using Vec3 = Eigen::Vector3d;
 inline constexpr double pi = std::numbers::pi;
 
+// Arithmetic whose rounding the source fixes (README, "Rounding"). The build turns the
+// compiler's own contraction of a*b + c off (-ffp-contract=off), so each fused multiply-add is
+// one written here, and every copy of a formula (each template instance, each of a value's
+// uses) rounds alike: the bitwise tests across thread counts and neighbour policies rest on
+// that. The hot loop's 3-vector arithmetic goes through these, as plain scalar code (the build
+// also turns Eigen's own SIMD off: it packs a 3-vector as two lanes and one, and the shuffles
+// between them cost more than they save).
+DEM_HOT double mul_add(double a, double b, double c) {  // a b + c, rounded once where the CPU can
+#if defined(__FMA__)
+  return __builtin_fma(a, b, c);
+#else
+  return a * b + c;
+#endif
+}
+DEM_HOT Vec3 mul_add(double a, const Vec3& b, const Vec3& c) {  // a b + c
+  return {mul_add(a, b.x(), c.x()), mul_add(a, b.y(), c.y()), mul_add(a, b.z(), c.z())};
+}
+DEM_HOT double dot(const Vec3& a, const Vec3& b) {
+  return mul_add(a.x(), b.x(), mul_add(a.y(), b.y(), a.z() * b.z()));
+}
+DEM_HOT double norm2(const Vec3& a) { return dot(a, a); }
+DEM_HOT Vec3 cross_add(const Vec3& a, const Vec3& b, const Vec3& c) {  // a x b + c
+  return {mul_add(a.y(), b.z(), mul_add(-a.z(), b.y(), c.x())),
+          mul_add(a.z(), b.x(), mul_add(-a.x(), b.z(), c.y())),
+          mul_add(a.x(), b.y(), mul_add(-a.y(), b.x(), c.z()))};
+}
+DEM_HOT Vec3 cross(const Vec3& a, const Vec3& b) {
+  return {mul_add(a.y(), b.z(), -(a.z() * b.y())), mul_add(a.z(), b.x(), -(a.x() * b.z())),
+          mul_add(a.x(), b.y(), -(a.y() * b.x()))};
+}
+
 // Normal part of a contact, seen by a model. "Effective mass" is the paper's m_eff
 // (1/m_eff = 1/m1 + 1/m2; a wall contact uses the grain's own mass).
 struct NormalGeometry {

@@ -23,11 +23,11 @@ struct ScalarTangential {
 
   DEM_HOT static Vec3 force(const Coeffs& c, State& s, TangentialGeometry& g, double limit) {
     const Vec3 old = g.overlap - g.increment;
-    if (old.dot(g.overlap) < 0.0) {  // decision 3
+    if (dot(old, g.overlap) < 0.0) {  // decision 3
       Law::advance(c, s, 0.0);
       Law::restart_at(c, s, 0.0);
     }
-    const double len = g.overlap.norm();
+    const double len = std::sqrt(norm2(g.overlap));
     constexpr bool books = requires { s.ledger; };
     Ledger before;
     double f_before = 0, len_before = 0;

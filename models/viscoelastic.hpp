@@ -103,7 +103,7 @@ struct ViscoelasticT {
 
   DEM_HOT static double normal_force(const Params& p, NormalState& s, const NormalGeometry& g) {
     const double k = p.kn * g.m_eff, c = p.cn * g.m_eff;
-    double phi = k * g.overlap + c * g.rate;
+    double phi = mul_add(k, g.overlap, c * g.rate);
     if (p.clamp) phi = std::max(phi, 0.0);
     if constexpr (Bookkeeping) {
       s.rate = g.rate;
@@ -125,14 +125,14 @@ struct ViscoelasticT {
                                double normal_force) {
     const double k = p.kt * g.m_t, c = p.ct * g.m_t;
     const Vec3 old = g.overlap - g.increment;  // the ledger's: loading if the spring grows
-    const bool loading = g.overlap.squaredNorm() > old.squaredNorm();
-    Vec3 f = k * g.overlap + c * g.rate;
-    const double limit = coulomb_limit(p.mu, normal_force), f2 = f.squaredNorm();
+    const bool loading = norm2(g.overlap) > norm2(old);
+    Vec3 f = mul_add(k, g.overlap, c * g.rate);
+    const double limit = coulomb_limit(p.mu, normal_force), f2 = norm2(f);
     const bool sliding = f2 > limit * limit;
     s.branch = sliding ? Branch::sliding : Branch::none;
     if (sliding) {
       f *= limit / std::sqrt(f2);
-      g.overlap = (f - c * g.rate) / k;
+      g.overlap = mul_add(-c, g.rate, f) / k;
     }
     if constexpr (Bookkeeping) {
       if (s.fresh) s.phi = c * g.rate;  // first touch, as in the normal direction

@@ -9,10 +9,10 @@ namespace dem {
 // A wall is grain 1 at rest: pass zero v1, w1.
 DEM_HOT Vec3 contact_velocity(const Vec3& u, const Vec3& v1, const Vec3& v2, const Vec3& w1,
                              const Vec3& w2, double R1, double R2) {
-  return v2 - v1 + u.cross(R1 * w1 + R2 * w2);
+  return cross_add(u, mul_add(R1, w1, R2 * w2), v2 - v1);
 }
 
-DEM_HOT Vec3 tangential_part(const Vec3& a, const Vec3& u) { return a - a.dot(u) * u; }
+DEM_HOT Vec3 tangential_part(const Vec3& a, const Vec3& u) { return mul_add(-dot(a, u), u, a); }
 
 // The rotation that takes unit vector a to unit vector b about a x b, applied to t
 // (Rodrigues' formula with sin and cos read off a x b and a . b: no trigonometry).
@@ -45,9 +45,9 @@ struct TransportedSpring {
 DEM_HOT TransportedSpring transport_spring(const Vec3& xi_t, const Vec3& u_old, const Vec3& u_new,
                                           const Vec3& v_c_mid, double dt) {
   const Vec3 m = u_old + u_new;
-  const double two_over_m2 = 2.0 / m.squaredNorm();
-  const Vec3 rotated = xi_t - (two_over_m2 * xi_t.dot(u_new)) * m;
-  const Vec3 inc_mid = -dt * (v_c_mid - (0.5 * two_over_m2 * v_c_mid.dot(m)) * m);
+  const double two_over_m2 = 2.0 / norm2(m);
+  const Vec3 rotated = mul_add(-(two_over_m2 * dot(xi_t, u_new)), m, xi_t);
+  const Vec3 inc_mid = -dt * mul_add(-(0.5 * two_over_m2 * dot(v_c_mid, m)), m, v_c_mid);
   const Vec3 inc = tangential_part(inc_mid, u_new);
   return {tangential_part(rotated + inc, u_new), inc};
 }

@@ -54,9 +54,9 @@
 // The per-row and per-grain loop bodies are inlined into their loop (GCC 12 leaves them as a
 // call per row or grain, each reloading its captures: about 70 instructions a row), and that
 // loop is compiled once, as a function both the one-thread and the threaded path call. Two
-// inlined copies could be optimised apart (a*b + c contracted to an FMA in one, not in the
-// other), and bit-for-bit equality across thread counts relies on the same machine code
-// running for every index (README, Performance).
+// inlined copies were once optimised apart (a*b + c contracted to an FMA in one, not in the
+// other); with contraction off they round alike, and one copy still guards bit-for-bit
+// equality across thread counts against whatever else a compiler may do to two copies.
 #if defined(__GNUC__)
 #define DEM_INLINED __attribute__((always_inline))
 #define DEM_ONE_COPY __attribute__((noinline))
@@ -516,8 +516,8 @@ class Simulator {
     Particles& p = particles;
     if constexpr (ledger) { p.v_old = p.v; if constexpr (rotation) p.w_old = p.w; }
     for_each_index(static_cast<long>(p.size()), parallel_grains, [&](long k) {
-      p.v[k] += (h * p.inv_m[k]) * p.f[k];
-      if constexpr (rotation) p.w[k] += (h * p.inv_I[k]) * p.t[k];
+      p.v[k] = mul_add(h * p.inv_m[k], p.f[k], p.v[k]);
+      if constexpr (rotation) p.w[k] = mul_add(h * p.inv_I[k], p.t[k], p.w[k]);
     });
     if constexpr (ledger) book_kick(h);
   }
@@ -526,8 +526,8 @@ class Simulator {
     Particles& p = particles;
     const long n = static_cast<long>(p.size());
     const double speed2 = max_over_index(n, parallel_grains, [&](long k) {
-      p.x[k] += h * p.v[k];
-      return p.v[k].squaredNorm();
+      p.x[k] = mul_add(h, p.v[k], p.x[k]);
+      return norm2(p.v[k]);
     });
     drifted(h, speed2);
   }
@@ -545,8 +545,8 @@ class Simulator {
     if constexpr (needs_rate) {
       Particles& p = particles;
       for_each_index(static_cast<long>(p.size()), parallel_grains, [&](long k) {
-        p.v_rate[k] = p.v[k] + (h * p.inv_m[k]) * p.f[k];
-        if constexpr (rotation) p.w_rate[k] = p.w[k] + (h * p.inv_I[k]) * p.t[k];
+        p.v_rate[k] = mul_add(h * p.inv_m[k], p.f[k], p.v[k]);
+        if constexpr (rotation) p.w_rate[k] = mul_add(h * p.inv_I[k], p.t[k], p.w[k]);
       });
     }
   }
@@ -574,14 +574,14 @@ class Simulator {
       const double *const inv_m = p.inv_m.data(), *const inv_I = p.inv_I.data();
       auto body = [=](long k) DEM_INLINED {
         const double a = hk * inv_m[k];
-        v[k] += a * f[k];
-        if constexpr (rotation) w[k] += (hk * inv_I[k]) * t[k];
-        x[k] += h * v[k];
+        v[k] = mul_add(a, f[k], v[k]);
+        if constexpr (rotation) w[k] = mul_add(hk * inv_I[k], t[k], w[k]);
+        x[k] = mul_add(h, v[k], x[k]);
         if constexpr (needs_rate) {
-          vr[k] = v[k] + a * f[k];
-          if constexpr (rotation) wr[k] = w[k] + (hk * inv_I[k]) * t[k];
+          vr[k] = mul_add(a, f[k], v[k]);
+          if constexpr (rotation) wr[k] = mul_add(hk * inv_I[k], t[k], w[k]);
         }
-        return v[k].squaredNorm();
+        return norm2(v[k]);
       };
       drifted(h, max_over_index(n, parallel_grains, body));
     }
@@ -752,7 +752,7 @@ class Simulator {
         // A contact stays listed whatever its distance (the loop must see it close). Skin 0:
         // every slot, though the touching ones would do (rows are then rebuilt whenever
         // anything moves), so that a skin-0 reference (test_dense) bypasses this test.
-        keep[e] = s_in <= 0.0 || d.squaredNorm() < reach * reach || on[e];
+        keep[e] = s_in <= 0.0 || norm2(d) < reach * reach || on[e];
         count += keep[e];
       }
       start[i + 1] = count;
@@ -855,9 +855,9 @@ class Simulator {
     if constexpr (rotation) arm = R[b] * w[b];
     if constexpr (!Wall) {
       vc -= v[i];
-      if constexpr (rotation) arm += R[i] * w[i];
+      if constexpr (rotation) arm = mul_add(R[i], w[i], arm);
     }
-    if constexpr (rotation) vc += n.cross(arm);
+    if constexpr (rotation) vc = cross_add(n, arm, vc);
     return vc;
   }
 
@@ -873,7 +873,7 @@ class Simulator {
     if constexpr (needs_rate) {
       Vec3 dv = p.vr[b];
       if constexpr (!Wall) dv -= p.vr[i];
-      ng.rate = -dv.dot(u);  // Eq. (5)
+      ng.rate = -dot(dv, u);  // Eq. (5)
     }
     const double phi = Model::normal_force(prm, c.normal, ng);
     Vec3 f = phi * u;
@@ -906,7 +906,7 @@ class Simulator {
   }
   template <bool Wall>
   void end_law(SlotState& c, std::uint32_t i, std::uint32_t j) const {
-    const double rate = Wall ? -vr(i).dot(c.u) : -(vr(j) - vr(i)).dot(c.u);  // dxi_n/dt
+    const double rate = Wall ? -dot(vr(i), c.u) : -dot(vr(j) - vr(i), c.u);  // dxi_n/dt
     Model::normal_force(Wall ? wall_params : params, c.normal, NormalGeometry{0.0, rate, c.m_eff});
     if constexpr (keeps_books<Model>()) {
       c.normal.ledger.stored = 0.0;
@@ -981,10 +981,10 @@ class Simulator {
     r.normal_force = r.force.dot(r.u);  // the tangential force is normal to u_n
     if constexpr (tangential) r.tangential.force = r.force - r.normal_force * r.u;
     if constexpr (Wall) {  // the same formulas as the slot loop, on the same positions
-      r.overlap = p.R[i] - (p.x[i] - walls[j].point).dot(walls[j].normal);
+      r.overlap = p.R[i] - dot(p.x[i] - walls[j].point, walls[j].normal);
     } else {
       if constexpr (any_periodic) r.image = T.image(e);
-      r.overlap = p.R[i] + p.R[j] - (partner_position(r) - p.x[i]).norm();
+      r.overlap = p.R[i] + p.R[j] - std::sqrt(norm2(partner_position(r) - p.x[i]));
     }
     r.m_eff = T.rec[e].m_eff;
     return r;
@@ -1109,7 +1109,7 @@ class Simulator {
       // The slot's force f (on j) to the two grains: the row's sum, the partner's column.
       auto give = [&](std::uint32_t e, std::uint32_t j, const Vec3& f, const Vec3& u) {
         Vec3 arm = Vec3::Zero();
-        if constexpr (rotation && tangential) arm = -u.cross(f);
+        if constexpr (rotation && tangential) arm = cross(f, u);  // -u x f
         if constexpr (!Wall) {
           own_f -= f;  // the row's own grain, in row order
           if constexpr (rotation && tangential) own_arm += arm;
@@ -1153,13 +1153,13 @@ class Simulator {
         Vec3 u;
         if constexpr (Wall) {
           const dem::Wall& w = walls[j];
-          xi_n = p.R[i] - (p.x[i] - w.point).dot(w.normal);
+          xi_n = p.R[i] - dot(p.x[i] - w.point, w.normal);
           u = w.normal;
           r_min = p.R[i];
         } else {
           Vec3 d = p.x[j] - p.x[i];
           if constexpr (any_periodic) d += shift[image[e]];
-          const double reach = p.R[i] + p.R[j], r2 = d.squaredNorm();
+          const double reach = p.R[i] + p.R[j], r2 = norm2(d);
           xi_n = 0.0;
           if (r2 < reach * reach) {
             const double dist = std::sqrt(r2);
@@ -1191,7 +1191,7 @@ class Simulator {
                 c.event.phase = EventState::touched;
               }
           }
-          const bool jumped = c.u.dot(u) < std::sqrt(0.5);
+          const bool jumped = dot(c.u, u) < std::sqrt(0.5);
           Vec3 f = evaluate<Wall>(p, prm, c, u, xi_n, i, j);
           if constexpr (events) f = weigh(c, f);  // [event-aware]
           give(e, j, f, u);
@@ -1315,8 +1315,8 @@ class Simulator {
       f[k] = F;
       if constexpr (rotation) t[k] = R[k] * arm;
       if (kick_h != 0.0) {  // as kick(h), fused
-        v[k] += (kick_h * inv_m[k]) * f[k];
-        if constexpr (rotation) w[k] += (kick_h * inv_I[k]) * t[k];
+        v[k] = mul_add(kick_h * inv_m[k], f[k], v[k]);
+        if constexpr (rotation) w[k] = mul_add(kick_h * inv_I[k], t[k], w[k]);
       }
     });
   }

@@ -50,7 +50,8 @@ struct Walled : SceneTraits {  // a box of five walls
 // 0.195 R0), grains touch at a few cm/s. Those grains are made by one function, not a
 // template: two simulators of different types compared bit for bit must start from the same
 // bits, and two instances of the same arithmetic with factors known only at run time were
-// contracted into FMA differently by the mutation runner's -O1 builds.
+// contracted into FMA differently by the mutation runner's -O1 builds (before the build
+// turned contraction off; one maker keeps it so whatever a compiler does).
 struct Start {
   Vec3 x;
   double R, m;
