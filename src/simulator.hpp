@@ -1161,10 +1161,11 @@ class Simulator {
           if constexpr (any_periodic) d += shift[image[e]];
           const double reach = p.R[i] + p.R[j], r2 = norm2(d);
           xi_n = 0.0;
+          u = d;  // set on every path: GCC 12 warned of a use uninitialised (there is none)
           if (r2 < reach * reach) {
             const double dist = std::sqrt(r2);
             xi_n = reach - dist;
-            u = d / dist;
+            u /= dist;
           }
           r_min = std::min(p.R[i], p.R[j]);
         }
