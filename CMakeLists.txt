@@ -24,7 +24,8 @@ add_compile_options(-Wall -Wextra -Wpedantic)
 # Rounding fixed by the source (models/common.hpp, mul_add): no contraction of a*b + c into
 # FMA by the compiler, which chose differently for each template instance and each use of a
 # value; the hot loop writes its FMAs out. Eigen's own SIMD off: a 3-vector as a packet of two
-# and a scalar costs shuffles in every dot and cross product (README, "Rounding").
+# and a scalar costs shuffles in every dot and cross product (README, "Rounding fixed by the
+# source").
 add_compile_options(-ffp-contract=off)
 add_compile_definitions(EIGEN_DONT_VECTORIZE)
 # AddressSanitizer + UndefinedBehaviorSanitizer (issue 10): -DDEM_SANITIZE=ON, in its own build

@@ -27,13 +27,13 @@ namespace dem {
 using Vec3 = Eigen::Vector3d;
 inline constexpr double pi = std::numbers::pi;
 
-// Arithmetic whose rounding the source fixes (README, "Rounding"). The build turns the
-// compiler's own contraction of a*b + c off (-ffp-contract=off), so each fused multiply-add is
-// one written here, and every copy of a formula (each template instance, each of a value's
-// uses) rounds alike: the bitwise tests across thread counts and neighbour policies rest on
-// that. The hot loop's 3-vector arithmetic goes through these, as plain scalar code (the build
-// also turns Eigen's own SIMD off: it packs a 3-vector as two lanes and one, and the shuffles
-// between them cost more than they save).
+// Arithmetic whose rounding the source fixes (README, "Rounding fixed by the source"). The
+// build turns the compiler's own contraction of a*b + c off (-ffp-contract=off), so each fused
+// multiply-add is one written here, and every copy of a formula (each template instance, each
+// of a value's uses) rounds alike: the bitwise tests across thread counts and neighbour
+// policies rest on that. The hot loop's 3-vector arithmetic goes through these, as plain
+// scalar code (the build also turns Eigen's own SIMD off: it packs a 3-vector as two lanes and
+// one, and the shuffles between them cost more than they save).
 DEM_HOT double mul_add(double a, double b, double c) {  // a b + c, rounded once where the CPU can
 #if defined(__FMA__)
   return __builtin_fma(a, b, c);
