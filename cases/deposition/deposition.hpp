@@ -122,15 +122,22 @@ Result run(const Config& cfg, Hook&& hook, Progress&& progress) {
   }
   std::mt19937_64 rng(static_cast<std::uint64_t>(cfg.seed));
   std::uniform_real_distribution<double> sym(-1.0, 1.0);
+  // Three draws in a fixed order: the order in which a constructor's arguments are evaluated is
+  // the compiler's (GCC took them last to first, clang first to last, and so made another bed
+  // from the same seed). z, y, x keeps the beds GCC made before.
+  auto sym3 = [&] {
+    const double z = sym(rng), y = sym(rng), x = sym(rng);
+    return Vec3(x, y, z);
+  };
   const double spacing = W / per_row;  // fills the period exactly
   std::vector<double> density(cfg.grains, cfg.density);
   for (long k = 0; k < cfg.grains; ++k) {
     const long ix = k % per_row, iy = k / per_row % per_row, iz = k / (long(per_row) * per_row);
     const double R = cfg.radius * (1 + cfg.spread * sym(rng));
     const Vec3 x((ix + 0.5) * spacing, (iy + 0.5) * spacing, R_max * 1.1 + iz * a);
-    const Vec3 jitter = 0.05 * (a - 2 * R_max) * Vec3(sym(rng), sym(rng), sym(rng));
+    const Vec3 jitter = 0.05 * (a - 2 * R_max) * sym3();
     const double m = cfg.density * 4.0 / 3.0 * pi * R * R * R;
-    sim.particles.add(x + jitter, R, m, 0.01 * Vec3(sym(rng), sym(rng), sym(rng)));
+    sim.particles.add(x + jitter, R, m, 0.01 * sym3());
   }
 
   const double m_mean = cfg.density * pi / 6 * d * d * d;
