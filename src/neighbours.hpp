@@ -135,7 +135,7 @@ struct AllPairs {
           code = 3 * code + (s + 1);
         }
         const double r = p.R[i] + p.R[j] + q.skin;
-        if (d.squaredNorm() < r * r) add(static_cast<std::uint32_t>(j), images ? static_cast<std::uint8_t>(code) : no_image);
+        if (norm2(d) < r * r) add(static_cast<std::uint32_t>(j), images ? static_cast<std::uint8_t>(code) : no_image);
       }
     });
   }
@@ -249,7 +249,7 @@ struct CellGrid {
     auto within = [&](std::size_t i, std::uint32_t j, std::uint8_t image) {
       const Vec3 d = p.x[j] + image_shift(image, L) - p.x[i];
       const double r = p.R[i] + p.R[j] + q.skin;
-      return d.squaredNorm() < r * r;
+      return norm2(d) < r * r;
     };
     // Each large grain's reach, in cells along each axis; a periodic reach must not wrap onto
     // the grain's own images (then one pair would be found twice). Checked here, before the

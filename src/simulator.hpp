@@ -927,14 +927,14 @@ class Simulator {
   double event_lag_of(const Hot& p, std::size_t i, std::uint32_t j, const Vec3& shift) const {
     if constexpr (Wall) {
       const dem::Wall& w = walls[j];
-      const double d = (p.x[i] - w.point).dot(w.normal), dv = p.v[i].dot(w.normal);
+      const double d = dot(p.x[i] - w.point, w.normal), dv = dot(p.v[i], w.normal);
       return event_lag(d * dv, dv * dv, d * d - p.R[i] * p.R[i], dt);
     } else {
       Vec3 d = p.x[j] - p.x[i];
       if constexpr (any_periodic) d += shift;
       const Vec3 dv = p.v[j] - p.v[i];
       const double reach = p.R[i] + p.R[j];
-      return event_lag(d.dot(dv), dv.squaredNorm(), d.squaredNorm() - reach * reach, dt);
+      return event_lag(dot(d, dv), norm2(dv), norm2(d) - reach * reach, dt);
     }
   }
   // [event-aware] the force a sample exchanges (integrator.hpp, EventVerlet): the first
