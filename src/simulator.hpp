@@ -572,16 +572,23 @@ class Simulator {
       Vec3 *const vr = p.v_rate.data(), *const wr = p.w_rate.data();
       const Vec3 *const f = p.f.data(), *const t = p.t.data();
       const double *const inv_m = p.inv_m.data(), *const inv_I = p.inv_I.data();
+      // Each value is loaded once and kept: a reload after a store (any store may alias)
+      // waited on the store's forwarding, a chain through memory at every grain.
       auto body = [=](long k) DEM_INLINED {
         const double a = hk * inv_m[k];
-        v[k] = mul_add(a, f[k], v[k]);
-        if constexpr (rotation) w[k] = mul_add(hk * inv_I[k], t[k], w[k]);
-        x[k] = mul_add(h, v[k], x[k]);
-        if constexpr (needs_rate) {
-          vr[k] = mul_add(a, f[k], v[k]);
-          if constexpr (rotation) wr[k] = mul_add(hk * inv_I[k], t[k], w[k]);
+        const Vec3 fk = f[k];
+        const Vec3 vk = mul_add(a, fk, v[k]);
+        v[k] = vk;
+        x[k] = mul_add(h, vk, x[k]);
+        if constexpr (needs_rate) vr[k] = mul_add(a, fk, vk);
+        if constexpr (rotation) {
+          const double b = hk * inv_I[k];
+          const Vec3 tk = t[k];
+          const Vec3 wk = mul_add(b, tk, w[k]);
+          w[k] = wk;
+          if constexpr (needs_rate) wr[k] = mul_add(b, tk, wk);
         }
-        return norm2(v[k]);
+        return norm2(vk);
       };
       drifted(h, max_over_index(n, parallel_grains, body));
     }
@@ -1314,10 +1321,11 @@ class Simulator {
           if constexpr (rotation && tangential) arm += wall_out[e].arm;
         }
       f[k] = F;
-      if constexpr (rotation) t[k] = R[k] * arm;
-      if (kick_h != 0.0) {  // as kick(h), fused
-        v[k] = mul_add(kick_h * inv_m[k], f[k], v[k]);
-        if constexpr (rotation) w[k] = mul_add(kick_h * inv_I[k], t[k], w[k]);
+      const Vec3 T = R[k] * arm;
+      if constexpr (rotation) t[k] = T;
+      if (kick_h != 0.0) {  // as kick(h), fused; from the values held, not reloaded (kick_drift)
+        v[k] = mul_add(kick_h * inv_m[k], F, v[k]);
+        if constexpr (rotation) w[k] = mul_add(kick_h * inv_I[k], T, w[k]);
       }
     });
   }
