@@ -1321,11 +1321,11 @@ class Simulator {
           if constexpr (rotation && tangential) arm += wall_out[e].arm;
         }
       f[k] = F;
-      const Vec3 T = R[k] * arm;
-      if constexpr (rotation) t[k] = T;
+      const Vec3 tk = R[k] * arm;  // the torque (unused without rotation)
+      if constexpr (rotation) t[k] = tk;
       if (kick_h != 0.0) {  // as kick(h), fused; from the values held, not reloaded (kick_drift)
         v[k] = mul_add(kick_h * inv_m[k], F, v[k]);
-        if constexpr (rotation) w[k] = mul_add(kick_h * inv_I[k], T, w[k]);
+        if constexpr (rotation) w[k] = mul_add(kick_h * inv_I[k], tk, w[k]);
       }
     });
   }
