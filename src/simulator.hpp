@@ -621,6 +621,15 @@ class Simulator {
   // slots per grain); the viscoelastic records (80 bytes) lose 0 - 2 % with it (README,
   // "Prefetch").
   static constexpr std::size_t prefetch_record_above = 128;
+  // A quarter of the 3-vectors (24 bytes) straddle two cache lines, and a prefetch brings one.
+  // Once the partners' data outgrow the caches, the second line and the radius are worth
+  // prefetches of their own: 1.06 - 1.12 (viscoelastic), 1.06 - 1.11 (Walton), 1.14 - 1.21 (the
+  // paper's model) at 320k; at 20k their cost is the larger (0.95 - 0.99), at 80k about even
+  // (README, "Prefetch"). The bound is in bytes of the partner arrays the loop reads.
+  static constexpr std::size_t prefetch_both_lines_above = std::size_t(16) << 20;
+  static constexpr std::size_t partner_bytes_per_grain =
+      sizeof(Vec3) * (2 + rotation + needs_rate + (needs_rate && rotation) + 1 + (rotation && tangential)) +
+      sizeof(double);
 
   using Table = ContactTable<SlotState>;
   Table pairs_, walls_;
@@ -1111,7 +1120,8 @@ class Simulator {
     const std::uint32_t* near_start = near_start_.data();
     const std::uint32_t* near_slot = near_slot_.data();
     const std::uint32_t n_visit = static_cast<std::uint32_t>(near_slot_.size());
-    auto row = [&](long i, std::vector<Record>& mine, std::uint64_t& worst) DEM_INLINED {
+    const bool both_lines = !Wall && particles.size() * partner_bytes_per_grain > prefetch_both_lines_above;
+    auto row = [&](long i, std::vector<Record>& mine, std::uint64_t& worst, auto big) DEM_INLINED {
       Vec3 own_f = Vec3::Zero(), own_arm = Vec3::Zero();
       // The slot's force f (on j) to the two grains: the row's sum, the partner's column.
       auto give = [&](std::uint32_t e, std::uint32_t j, const Vec3& f, const Vec3& u) {
@@ -1154,6 +1164,17 @@ class Simulator {
             if constexpr (needs_rate && rotation) __builtin_prefetch(p.wr + q);
             __builtin_prefetch(col_force + q, 1);
             if constexpr (rotation && tangential) __builtin_prefetch(col_arm + q, 1);
+            if constexpr (decltype(big)::value) {  // the last byte of each 3-vector: its second line, if it has one
+              auto last = [](const Vec3* a) { return reinterpret_cast<const char*>(a) + sizeof(Vec3) - 1; };
+              __builtin_prefetch(last(p.x + q));
+              __builtin_prefetch(last(p.v + q));
+              if constexpr (rotation) __builtin_prefetch(last(p.w + q));
+              if constexpr (needs_rate) __builtin_prefetch(last(p.vr + q));
+              if constexpr (needs_rate && rotation) __builtin_prefetch(last(p.wr + q));
+              __builtin_prefetch(p.R + q);
+              __builtin_prefetch(last(col_force + q), 1);
+              if constexpr (rotation && tangential) __builtin_prefetch(last(col_arm + q), 1);
+            }
           }
         }
         double xi_n, r_min;
@@ -1229,8 +1250,10 @@ class Simulator {
         if constexpr (rotation && tangential) own_arm_of[i] = own_arm;
       }
     };
-    auto rows = [&](long lo, long hi, std::vector<Record>& mine, std::uint64_t& worst) DEM_ONE_COPY {
-      for (long i = lo; i < hi; ++i) row(i, mine, worst);
+    // Two instances, with and without the second lines' prefetches: a test inside the loop,
+    // though never taken, cost 8 % at 20k (GCC 12 scheduled the loop worse around it).
+    auto rows = [&](long lo, long hi, std::vector<Record>& mine, std::uint64_t& worst, auto big) DEM_ONE_COPY {
+      for (long i = lo; i < hi; ++i) row(i, mine, worst, big);
     };
     closed_parts_.resize(std::max<std::size_t>(closed_parts_.size(), nt));
     for (auto& part : closed_parts_) part.clear();
@@ -1246,13 +1269,15 @@ class Simulator {
         for (int b = t; b < nt; b += T_) {
           const long lo = static_cast<long>(Wall ? wall_block_begin(T, b, nt) : pair_block_[b]);
           const long hi = static_cast<long>(Wall ? wall_block_begin(T, b + 1, nt) : pair_block_[b + 1]);
-          rows(lo, hi, closed_parts_[b], bad);
+          if (both_lines) rows(lo, hi, closed_parts_[b], bad, std::true_type{});
+          else rows(lo, hi, closed_parts_[b], bad, std::false_type{});
         }
       }
     } else
 #endif
     {
-      rows(0, n, closed_parts_[0], bad);
+      if (both_lines) rows(0, n, closed_parts_[0], bad, std::true_type{});
+      else rows(0, n, closed_parts_[0], bad, std::false_type{});
     }
     for (auto& part : closed_parts_)  // thread blocks are contiguous and in order: slot order
       for (Record& c : part) {
