@@ -1251,7 +1251,7 @@ class Simulator {
       }
     };
     // Two instances, with and without the second lines' prefetches: a test inside the loop,
-    // though never taken, cost 8 % at 20k (GCC 12 scheduled the loop worse around it).
+    // though never taken, cost 8 % at 20k (why, we did not examine).
     auto rows = [&](long lo, long hi, std::vector<Record>& mine, std::uint64_t& worst, auto big) DEM_ONE_COPY {
       for (long i = lo; i < hi; ++i) row(i, mine, worst, big);
     };
