@@ -628,8 +628,13 @@ class Simulator {
   // (README, "Prefetch"). The bound is in bytes of the partner arrays the loop reads.
   static constexpr std::size_t prefetch_both_lines_above = std::size_t(16) << 20;
   static constexpr std::size_t partner_bytes_per_grain =
-      sizeof(Vec3) * (2 + rotation + needs_rate + (needs_rate && rotation) + 1 + (rotation && tangential)) +
-      sizeof(double);
+      sizeof(Vec3) * (2                             // x, v
+                      + rotation                    // w
+                      + needs_rate                  // vr: the predicted v
+                      + (needs_rate && rotation)    // wr: the predicted w
+                      + 1                           // col_force
+                      + (rotation && tangential))   // col_arm
+      + sizeof(double);                             // R
 
   using Table = ContactTable<SlotState>;
   Table pairs_, walls_;
@@ -1120,7 +1125,6 @@ class Simulator {
     const std::uint32_t* near_start = near_start_.data();
     const std::uint32_t* near_slot = near_slot_.data();
     const std::uint32_t n_visit = static_cast<std::uint32_t>(near_slot_.size());
-    const bool both_lines = !Wall && particles.size() * partner_bytes_per_grain > prefetch_both_lines_above;
     auto row = [&](long i, std::vector<Record>& mine, std::uint64_t& worst, auto big) DEM_INLINED {
       Vec3 own_f = Vec3::Zero(), own_arm = Vec3::Zero();
       // The slot's force f (on j) to the two grains: the row's sum, the partner's column.
@@ -1250,10 +1254,18 @@ class Simulator {
         if constexpr (rotation && tangential) own_arm_of[i] = own_arm;
       }
     };
-    // Two instances, with and without the second lines' prefetches: a test inside the loop,
-    // though never taken, cost 8 % at 20k (why, we did not examine).
-    auto rows = [&](long lo, long hi, std::vector<Record>& mine, std::uint64_t& worst, auto big) DEM_ONE_COPY {
+    // One copy of the row loop, called by the threaded and the one-thread path alike. Pairs have
+    // two instances, with and without the second lines' prefetches, and the bound picks one per
+    // call: a test inside the loop, though never taken, cost 8 % at 20k (why, we did not examine).
+    // Walls never prefetch, so they compile one.
+    auto rows_as = [&](long lo, long hi, std::vector<Record>& mine, std::uint64_t& worst, auto big) DEM_ONE_COPY {
       for (long i = lo; i < hi; ++i) row(i, mine, worst, big);
+    };
+    auto rows = [&](long lo, long hi, std::vector<Record>& mine, std::uint64_t& worst) {
+      if constexpr (!Wall)
+        if (particles.size() * partner_bytes_per_grain > prefetch_both_lines_above)
+          return rows_as(lo, hi, mine, worst, std::true_type{});
+      rows_as(lo, hi, mine, worst, std::false_type{});
     };
     closed_parts_.resize(std::max<std::size_t>(closed_parts_.size(), nt));
     for (auto& part : closed_parts_) part.clear();
@@ -1269,15 +1281,13 @@ class Simulator {
         for (int b = t; b < nt; b += T_) {
           const long lo = static_cast<long>(Wall ? wall_block_begin(T, b, nt) : pair_block_[b]);
           const long hi = static_cast<long>(Wall ? wall_block_begin(T, b + 1, nt) : pair_block_[b + 1]);
-          if (both_lines) rows(lo, hi, closed_parts_[b], bad, std::true_type{});
-          else rows(lo, hi, closed_parts_[b], bad, std::false_type{});
+          rows(lo, hi, closed_parts_[b], bad);
         }
       }
     } else
 #endif
     {
-      if (both_lines) rows(0, n, closed_parts_[0], bad, std::true_type{});
-      else rows(0, n, closed_parts_[0], bad, std::false_type{});
+      rows(0, n, closed_parts_[0], bad);
     }
     for (auto& part : closed_parts_)  // thread blocks are contiguous and in order: slot order
       for (Record& c : part) {
