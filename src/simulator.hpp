@@ -572,9 +572,22 @@ class Simulator {
       Vec3 *const vr = p.v_rate.data(), *const wr = p.w_rate.data();
       const Vec3 *const f = p.f.data(), *const t = p.t.data();
       const double *const inv_m = p.inv_m.data(), *const inv_I = p.inv_I.data();
+      // On several threads, the grains by a cut between two threads' blocks have their
+      // position and velocities read by the other core in the slot loop; each store here then
+      // waits for that core to give its copy of the line up (100 - 400 ns on these hosts).
+      // Prefetching the lines for writing, own_ahead grains ahead, overlaps those waits: the
+      // pass took half the time on two threads when the wait was long (README, "Two threads").
+      const long own_until = threads_sharing(n) ? n - own_ahead : 0;
       // Each value is loaded once and kept: a reload after a store (any store may alias)
       // waited on the store's forwarding, a chain through memory at every grain.
       auto body = [=](long k) DEM_INLINED {
+        if (k < own_until) {
+          __builtin_prefetch(x + k + own_ahead, 1);
+          __builtin_prefetch(v + k + own_ahead, 1);
+          if constexpr (rotation) __builtin_prefetch(w + k + own_ahead, 1);
+          if constexpr (needs_rate) __builtin_prefetch(vr + k + own_ahead, 1);
+          if constexpr (needs_rate && rotation) __builtin_prefetch(wr + k + own_ahead, 1);
+        }
         const double a = hk * inv_m[k];
         const Vec3 fk = f[k];
         const Vec3 vk = mul_add(a, fk, v[k]);
@@ -614,6 +627,17 @@ class Simulator {
   // few microseconds on idle cores, far more when the cores are shared (threads then wait for
   // each other), and a loop over 8192 grains or slots takes 0.1 - 0.5 ms.
   static constexpr long parallel_grains = 8192, parallel_slots = 8192;
+  // How far ahead kick_drift prefetches for writing, in grains (a line's wait, 100 - 400 ns,
+  // over a few ns a grain); and whether a pass over n grains runs on several threads.
+  static constexpr long own_ahead = 64;
+  static bool threads_sharing(long n) {
+#ifdef _OPENMP
+    return n > parallel_grains && omp_get_max_threads() > 1;
+#else
+    (void)n;
+    return false;
+#endif
+  }
   static constexpr std::uint32_t prefetch_ahead = DEM_PREFETCH;
   // Slot records larger than this (the paper's model: 208 bytes, Walton's 144) are prefetched
   // too: with the near list's gaps in the stream, that gained the paper's model 1.12 - 1.15 at
@@ -808,7 +832,7 @@ class Simulator {
     if constexpr (std::is_same_v<Neighbours, CellGrid>) {
       if (resort_every > 0 && builds_ % resort_every == 0) {
         CellGrid::lay(q, grid_);
-        const std::vector<std::uint32_t> order = CellGrid::space_filling_order(p, grid_);
+        const std::vector<std::uint32_t> order = CellGrid::space_filling_order(q, grid_);
         p.permute(order);
         pairs_.renumber(order, true);
         walls_.renumber(order, false);

@@ -12,6 +12,7 @@
 
 #include <omp.h>
 
+#include <algorithm>
 #include <map>
 #include <random>
 #include <set>
@@ -246,6 +247,53 @@ std::size_t contacts_under_a_large_grain() {
 BOOST_AUTO_TEST_CASE(large_grains_see_no_image_along_a_closed_axis) {
   BOOST_CHECK_EQUAL(contacts_under_a_large_grain<AllPairs>(), 0u);
   BOOST_CHECK_EQUAL(contacts_under_a_large_grain<CellGrid>(), 0u);
+}
+
+// The memory order first cuts the grains in two at the median, across the axis whose cut is
+// smallest (two planes along a periodic axis, so its cut counts twice): every grain of the first
+// half lies below every grain of the second along that axis. The large grains go last; the
+// order is a permutation. Cuts (areas in mm^2): a periodic layer 15 mm deep cuts across z (400
+// against 2 x 300; counting the periodic cut once, x would win); a wide periodic layer across x
+// (2 x 40 x 5 = 400 against 1600; x before the tie with y); a closed box long in y across y (100
+// against 300), its Box left at zero along the closed axes, as it is before a build lays the
+// grid (only the grains' extent counts there).
+BOOST_AUTO_TEST_CASE(memory_order_cuts_the_grains_in_two_across_the_smallest_cut) {
+  struct Case {
+    Vec3 L;
+    std::array<bool, 3> periodic;
+    int axis;
+  };
+  const Case cases[] = {{Vec3(20, 20, 15), {true, true, false}, 2},
+                        {Vec3(40, 40, 5), {true, true, false}, 0},
+                        {Vec3(10, 30, 10), {false, false, false}, 1}};
+  for (const Case& c : cases) {
+    std::mt19937_64 rng(7);
+    std::uniform_real_distribution<double> u(0.0, 1.0);
+    Particles p;
+    const std::size_t n = 3001, large = 3;
+    for (std::size_t k = 0; k < n + large; ++k) {
+      const Vec3 x(c.L.x() * u(rng) * 1e-3, c.L.y() * u(rng) * 1e-3, c.L.z() * u(rng) * 1e-3);
+      p.add(x, k < n ? 0.25e-3 : 2e-3, 1e-6);
+    }
+    Box box;
+    for (int a = 0; a < 3; ++a)
+      if (c.periodic[a]) box.hi[a] = c.L[a] * 1e-3;
+    const NeighbourQuery q{p, box, c.periodic, 0.05e-3};
+    CellGrid::Grid g;
+    CellGrid::lay(q, g);
+    const std::vector<std::uint32_t> order = CellGrid::space_filling_order(q, g);
+    std::vector<std::uint32_t> sorted = order;
+    std::sort(sorted.begin(), sorted.end());
+    for (std::size_t k = 0; k < sorted.size(); ++k) BOOST_REQUIRE_EQUAL(sorted[k], k);
+    for (std::size_t k = n; k < n + large; ++k) BOOST_CHECK_GE(order[k], n);  // large grains last
+    double below = -1e300, above = 1e300;
+    for (std::size_t k = 0; k < n; ++k) {
+      const double xa = p.x[order[k]][c.axis];
+      if (k < n / 2) below = std::max(below, xa); else above = std::min(above, xa);
+    }
+    BOOST_TEST_INFO("box " << c.L.transpose() << " mm, expected cut across axis " << c.axis);
+    BOOST_CHECK_LE(below, above);
+  }
 }
 
 // A contact across the periodic boundary behaves as one inside the box: two grains that meet
