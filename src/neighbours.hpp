@@ -298,17 +298,16 @@ struct CellGrid {
 
   // The memory order: grains close in space end up close in memory. First the ordinary grains
   // are cut in two at the median along the axis whose cut is smallest (a periodic axis is cut
-  // by two planes), bisection_levels deep; within each piece, a Morton (Z-order) curve of the
-  // cells. Large grains go last. Ties keep their current order.
+  // by two planes); within each half, a Morton (Z-order) curve of the cells. Large grains go
+  // last. Ties keep their current order.
   //   Why the cut: threads take contiguous blocks of grains, and a grain whose partners lie in
   // another block has its lines pass between the cores twice a step (the other core reads its
   // position and velocities in the slot loop, its own core then writes them), at 100 - 400 ns
   // a line on these hosts. A Morton curve alone cut the 20k bed between two blocks along a
-  // staircase of cells that 1547 grains touched; one bisection cuts it by a plane, 704 (README,
-  // "Two threads"). The pieces do not depend on the thread count, so neither do the results.
-  // One level: three (eight pieces, for 4 or 8 threads) cost the paper's model 4 - 7 % at 320k
-  // on one thread.
-  static constexpr int bisection_levels = 1;
+  // staircase of cells that 1547 grains touched; the median cut makes it a plane, 704 (README,
+  // "Two threads"). The cut does not depend on the thread count, so neither do the results.
+  // One cut only: cutting each half again, three levels deep (eight pieces, for 4 or 8
+  // threads), cost the paper's model 4 - 7 % at 320k on one thread.
   static std::vector<std::uint32_t> space_filling_order(const NeighbourQuery& q, const Grid& g) {
     const Particles& p = q.p;
     auto spread = [](std::uint64_t v) {  // 21 bits -> every third bit
@@ -321,11 +320,11 @@ struct CellGrid {
       return v;
     };
     struct Key {
-      std::uint8_t piece;  // bisection_levels bits, the first cut the highest; large grains 255
+      std::uint8_t half;   // 0 below the cut, 1 above, 2 a large grain
       std::uint64_t code;  // Morton code of the cell
       std::uint32_t k;
       bool operator<(const Key& o) const {
-        if (piece != o.piece) return piece < o.piece;
+        if (half != o.half) return half < o.half;
         if (code != o.code) return code < o.code;
         return k < o.k;
       }
@@ -333,39 +332,26 @@ struct CellGrid {
     std::vector<Key> key(p.size());
     std::vector<std::uint32_t> ordinary;
     for (std::size_t k = 0; k < p.size(); ++k) {
-      key[k] = {255, ~std::uint64_t(0), static_cast<std::uint32_t>(k)};
+      key[k] = {2, ~std::uint64_t(0), static_cast<std::uint32_t>(k)};
       if (p.R[k] <= g.R_ord) {
         const auto c = g.coords(p.x[k]);
         key[k] = {0, spread(c[0]) | spread(c[1]) << 1 | spread(c[2]) << 2, static_cast<std::uint32_t>(k)};
         ordinary.push_back(static_cast<std::uint32_t>(k));
       }
     }
-    // Bisect [first, last) at level `level`; `whole` says which axes are still periodic there
-    // (a piece cut along a periodic axis is a slab, no longer periodic along it).
-    auto bisect = [&](auto&& self, std::uint32_t* first, std::uint32_t* last, int level,
-                      std::array<bool, 3> whole) -> void {
-      if (level == bisection_levels || last - first < 2) return;
-      Vec3 lo = Vec3::Constant(1e300), hi = Vec3::Constant(-1e300);
-      for (const std::uint32_t* k = first; k != last; ++k) { lo = lo.cwiseMin(p.x[*k]); hi = hi.cwiseMax(p.x[*k]); }
-      Vec3 extent = hi - lo;
-      for (int a = 0; a < 3; ++a)
-        if (whole[a]) extent[a] = q.box.length()[a];
-      int axis = 0;
-      double smallest = 1e300;
-      for (int a = 0; a < 3; ++a) {
-        const double cut = (whole[a] ? 2.0 : 1.0) * extent[(a + 1) % 3] * extent[(a + 2) % 3];
-        if (cut < smallest) { smallest = cut; axis = a; }
-      }
-      std::uint32_t* mid = first + (last - first) / 2;
-      std::nth_element(first, mid, last, [&](std::uint32_t i, std::uint32_t j) {
-        return p.x[i][axis] < p.x[j][axis] || (p.x[i][axis] == p.x[j][axis] && i < j);
-      });
-      for (std::uint32_t* k = mid; k != last; ++k) key[*k].piece |= std::uint8_t(1u << (bisection_levels - 1 - level));
-      whole[axis] = false;
-      self(self, first, mid, level + 1, whole);
-      self(self, mid, last, level + 1, whole);
-    };
-    bisect(bisect, ordinary.data(), ordinary.data() + ordinary.size(), 0, q.periodic);
+    // The grid spans the period along a periodic axis and the grains along the others (lay).
+    int axis = 0;
+    double smallest = 1e300;
+    for (int a = 0; a < 3; ++a) {
+      const int b = (a + 1) % 3, c = (a + 2) % 3;
+      const double cut = (q.periodic[a] ? 2.0 : 1.0) * (g.n[b] * g.h[b]) * (g.n[c] * g.h[c]);
+      if (cut < smallest) { smallest = cut; axis = a; }
+    }
+    const auto mid = ordinary.begin() + ordinary.size() / 2;
+    std::nth_element(ordinary.begin(), mid, ordinary.end(), [&](std::uint32_t i, std::uint32_t j) {
+      return p.x[i][axis] < p.x[j][axis] || (p.x[i][axis] == p.x[j][axis] && i < j);
+    });
+    for (auto k = mid; k != ordinary.end(); ++k) key[*k].half = 1;
     std::sort(key.begin(), key.end());
     std::vector<std::uint32_t> order(p.size());
     for (std::size_t k = 0; k < p.size(); ++k) order[k] = key[k].k;
