@@ -127,7 +127,8 @@ endforeach()
 
 # Whether this machine's CPUs behave as separate cores (README, Performance).
 add_executable(benchmark-cores cases/benchmark/cores.cpp)
-target_link_libraries(benchmark-cores PRIVATE OpenMP::OpenMP_CXX)
+find_package(Threads REQUIRED)
+target_link_libraries(benchmark-cores PRIVATE OpenMP::OpenMP_CXX Threads::Threads)
 
 # The work-precision study's cost program (cases/accuracy): event-aware against plain velocity
 # Verlet, viscoelastic model, column and dense bed.

@@ -10,13 +10,25 @@
 //   chase  dependent reads in a random cycle over 0.5 .. 256 MB per thread: the latency of a
 //          read that misses (what a slot's partner data costs when the prefetch misses it)
 // Example: build/bin/benchmark-cores (OMP_PROC_BIND=spread to pin the threads apart).
+//
+// --pingpong [A B]: only the round trip of one cache line between two threads pinned to CPUs A
+// and B (default: the first two this process may use), in ns, median of 9 batches, on one line.
+// On the hosts we run on it moves between about 100 and 300 - 480 ns for minutes at a time, and
+// the two-thread rate of the 20k bed follows it (README, Performance, "Two threads"), so
+// cases/benchmark/run records it beside each run.
 #include <omp.h>
+#include <pthread.h>
+#include <sched.h>
 
 #include <algorithm>
+#include <atomic>
 #include <chrono>
 #include <cstdint>
 #include <cstdio>
+#include <cstdlib>
 #include <random>
+#include <string>
+#include <thread>
 #include <vector>
 
 namespace {
@@ -68,9 +80,92 @@ double chase_ns(std::size_t bytes, std::uint32_t seed) {
   return at == 0xffffffffu ? -1.0 : 1e9 * t / reads;
 }
 
+bool pin_to(int cpu) {
+  cpu_set_t set;
+  CPU_ZERO(&set);
+  CPU_SET(cpu, &set);
+  return pthread_setaffinity_np(pthread_self(), sizeof(set), &set) == 0;
+}
+
+// One line, two threads: the first writes 2k + 1 when it reads 2k, the second 2k + 2 when it
+// reads 2k + 1, so each round trip moves the line to the other core and back. Both threads
+// are pinned before the first trip: two spinning threads on one CPU would take a time slice
+// per trip.
+int pingpong(int a, int b) {
+  struct alignas(64) Line { std::atomic<std::uint64_t> v{0}; };
+  Line line;
+  const std::uint64_t trips = 20000;
+  std::vector<double> ns;
+  for (int batch = 0; batch < 9; ++batch) {
+    line.v.store(0);
+    std::atomic<int> ready{0}, go{0};  // 1: pinned / start, -1: not pinned / give up
+    std::thread other([&] {
+      ready.store(pin_to(b) ? 1 : -1);
+      while (go.load() == 0) std::this_thread::yield();
+      if (go.load() < 0) return;
+      for (std::uint64_t k = 0; k < trips; ++k) {
+        while (line.v.load(std::memory_order_acquire) != 2 * k + 1) {}
+        line.v.store(2 * k + 2, std::memory_order_release);
+      }
+    });
+    const bool ok = pin_to(a);
+    while (ready.load() == 0) std::this_thread::yield();
+    const bool both = ok && ready.load() > 0;
+    go.store(both ? 1 : -1);
+    if (!both) {
+      other.join();
+      std::fprintf(stderr, "error: --pingpong: cannot pin threads to CPUs %d and %d (allowed: CPUs this process may use)\n", a, b);
+      return 2;
+    }
+    const auto t0 = std::chrono::steady_clock::now();
+    for (std::uint64_t k = 0; k < trips; ++k) {
+      line.v.store(2 * k + 1, std::memory_order_release);
+      while (line.v.load(std::memory_order_acquire) != 2 * k + 2) {}
+    }
+    ns.push_back(1e9 * seconds_since(t0) / trips);
+    other.join();
+  }
+  std::sort(ns.begin(), ns.end());
+  std::printf("pingpong CPU %d <-> CPU %d: %.1f ns per round trip (median of 9 batches of %llu; %.1f - %.1f)\n", a, b,
+              ns[4], static_cast<unsigned long long>(trips), ns.front(), ns.back());
+  return 0;
+}
+
 }  // namespace
 
-int main() {
+int main(int argc, char** argv) {
+  if (argc > 1 && std::string(argv[1]) == "--pingpong") {
+    std::vector<int> cpus;
+    if (argc == 4) {
+      for (int k = 2; k < 4; ++k) {
+        char* end = nullptr;
+        const long c = std::strtol(argv[k], &end, 10);
+        if (*end != '\0' || c < 0 || c >= CPU_SETSIZE) {
+          std::fprintf(stderr, "error: --pingpong: CPU '%s' is out of range: allowed 0 .. %d\n", argv[k], CPU_SETSIZE - 1);
+          return 2;
+        }
+        cpus.push_back(static_cast<int>(c));
+      }
+    } else if (argc == 2) {
+      cpu_set_t set;
+      CPU_ZERO(&set);
+      sched_getaffinity(0, sizeof(set), &set);
+      for (int c = 0; c < CPU_SETSIZE && cpus.size() < 2; ++c)
+        if (CPU_ISSET(c, &set)) cpus.push_back(c);
+      if (cpus.size() < 2) {
+        std::fprintf(stderr, "error: --pingpong needs two CPUs; this process may use %zu\n", cpus.size());
+        return 2;
+      }
+    } else {
+      std::fprintf(stderr, "error: usage: benchmark-cores [--pingpong [CPU_A CPU_B]]\n");
+      return 2;
+    }
+    return pingpong(cpus[0], cpus[1]);
+  }
+  if (argc > 1) {
+    std::fprintf(stderr, "error: usage: benchmark-cores [--pingpong [CPU_A CPU_B]]\n");
+    return 2;
+  }
   volatile double mv = 0.999999999, cv = 1e-9;
   const long n = 400000000;
   const std::size_t m = 25000000;
