@@ -80,5 +80,21 @@ for b in collision-viscoelastic collision-walton collision-pournin column-pourni
   if ! "$bin/$b" --out "$dir/good" > /dev/null 2> "$dir/stderr"; then echo "FAIL: $b: $(cat "$dir/stderr")"; fail=1; continue; fi
   if grep -qi nan "$dir/good/summary.json"; then echo "FAIL: $b wrote NaN"; fail=1; fi
 done
+# benchmark-cores --pingpong (cases/benchmark/run records it): bad CPUs get one line naming the
+# option and exit status 2; on two CPUs a good run prints one finite, positive round trip.
+for args in "x 1" "0 -1" "0 99999" "0 1023" "0"; do
+  "$bin/benchmark-cores" --pingpong $args > "$dir/stdout" 2> "$dir/stderr"
+  rc=$?
+  if [ $rc -ne 2 ] || ! grep -q -- "^error: .*--pingpong" "$dir/stderr" || [ "$(wc -l < "$dir/stderr")" -ne 1 ]; then
+    echo "FAIL: benchmark-cores --pingpong $args: exit $rc, $(cat "$dir/stderr")"; fail=1
+  fi
+done
+if [ "$(nproc)" -ge 2 ]; then
+  if ! "$bin/benchmark-cores" --pingpong > "$dir/stdout" 2> "$dir/stderr" ||
+     ! grep -Eq '^pingpong CPU [0-9]+ <-> CPU [0-9]+: [0-9]+\.[0-9] ns per round trip' "$dir/stdout" ||
+     grep -qi nan "$dir/stdout"; then
+    echo "FAIL: benchmark-cores --pingpong: $(cat "$dir/stdout" "$dir/stderr")"; fail=1
+  fi
+fi
 [ $fail -eq 0 ] && echo "all refusals clean"
 exit $fail
