@@ -134,19 +134,22 @@ int pingpong(int a, int b) {
 }  // namespace
 
 int main(int argc, char** argv) {
-  if (argc > 1 && std::string(argv[1]) == "--pingpong") {
+  if (argc > 1) {
+    if (std::string(argv[1]) != "--pingpong" || (argc != 2 && argc != 4)) {
+      std::fprintf(stderr, "error: usage: benchmark-cores [--pingpong [CPU_A CPU_B]]\n");
+      return 2;
+    }
     std::vector<int> cpus;
-    if (argc == 4) {
-      for (int k = 2; k < 4; ++k) {
-        char* end = nullptr;
-        const long c = std::strtol(argv[k], &end, 10);
-        if (*end != '\0' || c < 0 || c >= CPU_SETSIZE) {
-          std::fprintf(stderr, "error: --pingpong: CPU '%s' is out of range: allowed 0 .. %d\n", argv[k], CPU_SETSIZE - 1);
-          return 2;
-        }
-        cpus.push_back(static_cast<int>(c));
+    for (int k = 2; k < argc; ++k) {
+      char* end = nullptr;
+      const long c = std::strtol(argv[k], &end, 10);
+      if (*end != '\0' || c < 0 || c >= CPU_SETSIZE) {
+        std::fprintf(stderr, "error: --pingpong: CPU '%s' is out of range: allowed 0 .. %d\n", argv[k], CPU_SETSIZE - 1);
+        return 2;
       }
-    } else if (argc == 2) {
+      cpus.push_back(static_cast<int>(c));
+    }
+    if (cpus.empty()) {  // the first two this process may use
       cpu_set_t set;
       CPU_ZERO(&set);
       sched_getaffinity(0, sizeof(set), &set);
@@ -156,15 +159,8 @@ int main(int argc, char** argv) {
         std::fprintf(stderr, "error: --pingpong needs two CPUs; this process may use %zu\n", cpus.size());
         return 2;
       }
-    } else {
-      std::fprintf(stderr, "error: usage: benchmark-cores [--pingpong [CPU_A CPU_B]]\n");
-      return 2;
     }
     return pingpong(cpus[0], cpus[1]);
-  }
-  if (argc > 1) {
-    std::fprintf(stderr, "error: usage: benchmark-cores [--pingpong [CPU_A CPU_B]]\n");
-    return 2;
   }
   volatile double mv = 0.999999999, cv = 1e-9;
   const long n = 400000000;
