@@ -67,10 +67,12 @@ struct PathEnergies {
 // The reference energy of Eq. (27): what an unloading starting with energies q aims to give back.
 struct PrintedReference {
   static constexpr const char* model_name = "pournin";
+  static constexpr bool reads_gross = false;  // T needs E alone
   static double target(const PathEnergies& q, double e2) { return e2 * q.E; }
 };
 struct GrossReference {
   static constexpr const char* model_name = "pournin_gross";
+  static constexpr bool reads_gross = true;  // T needs W and R
   static double target(const PathEnergies& q, double e2) { return e2 * q.W - q.R; }
 };
 
@@ -78,22 +80,28 @@ struct GrossReference {
 // kept only when asked for. Without it the state holds E, W and R at the start of the current
 // branch only: along a branch they change by the branch's exact integral (a loading branch
 // only adds to W, an unloading one only to R), which is taken once, when the next branch
-// starts. Same path up to round-off, no work integral per step, a smaller state.
+// starts. Same path up to round-off, no work integral per step, a smaller state. The lean state
+// of the printed reading holds no W and R at all: its target reads E alone and nothing shows
+// them without bookkeeping (32 bytes less per pair slot, normal and tangential).
 template <class Reference, bool Bookkeeping = true>
 struct PourninPath {
+  static constexpr bool keeps_gross = Bookkeeping || Reference::reads_gross;
   struct Coeffs {
     double k1, k2b, e2;  // loading slope, final elastic slope (N/m), restitution squared
     double k2a_max = std::numeric_limits<double>::infinity();  // the 2a slope's cap (N/m), below
   };
-  struct Path {
+  struct Core {
     double xi = 0;           // last overlap of the path
     double E = 0;            // Eq. (25): now (bookkeeping) or at the start of the branch (lean)
-    double W = 0, R = 0;     // gross work of the loading phases, work given back (E = W - R)
     double xr = 0, fr = 0;   // start of the current branch
     double xx = 0, k2a = 0;  // knee and 2a slope of the current unloading
     bool unloading = false;
     Branch branch = Branch::loading;
   };
+  struct Gross : Core {
+    double W = 0, R = 0;  // gross work of the loading phases, work given back (E = W - R)
+  };
+  using Path = std::conditional_t<keeps_gross, Gross, Core>;
   struct Book : Path {
     double phi = 0;  // last force of the path (the lean state recomputes it: force_at(xi))
     int reversals = 0;
@@ -107,13 +115,16 @@ struct PourninPath {
   static double last_force(const Coeffs& c, const State& s) {
     if constexpr (Bookkeeping) return s.phi; else return force_at(c, s, s.xi);
   }
-  // E, W, R at the path's last point.
+  // E, W, R at the path's last point (W and R NaN where the state does not keep them).
   static PathEnergies energies(const Coeffs& c, const State& s) {
     if constexpr (Bookkeeping) {
       return {s.E, s.W, s.R};
-    } else {
+    } else if constexpr (keeps_gross) {
       const double w = work_along(c, s, s.xr, s.xi);
       return {s.E + w, s.unloading ? s.W : s.W + w, s.unloading ? s.R - w : s.R};
+    } else {
+      constexpr double none = std::numeric_limits<double>::quiet_NaN();
+      return {s.E + work_along(c, s, s.xr, s.xi), none, none};
     }
   }
 
@@ -177,8 +188,10 @@ struct PourninPath {
     const PathEnergies q = energies(c, s);
     if constexpr (!Bookkeeping) {
       s.E = q.E;
-      s.W = q.W;
-      s.R = q.R;
+      if constexpr (keeps_gross) {
+        s.W = q.W;
+        s.R = q.R;
+      }
     }
     return q;
   }
@@ -219,22 +232,26 @@ struct PourninPath {
     return 0.5 * (fa + fb) * (b - a);
   }
 
+  // A reversal: the branch ends at s.xi and the next starts there. Out of the slot loop's way
+  // (GCC otherwise inlines it there once it is small enough; 0.96 on the 20k bed).
+  [[gnu::cold, gnu::noinline]] static void turn(const Coeffs& c, State& s, bool down) {
+    if constexpr (Bookkeeping) ++s.reversals;
+    if (down) {
+      begin_unloading(c, s);
+    } else {  // reloading at slope k(1) from where we are
+      const double phi = last_force(c, s);
+      close_branch(c, s);
+      s.unloading = false;
+      s.xr = s.xi;
+      s.fr = phi;
+    }
+  }
+
   DEM_HOT static double advance(const Coeffs& c, State& s, double x) {
     const bool up = x > s.xi, down = x < s.xi;
     // A reversal is rare (about 3 % of the calls on the benchmark bed): one well-predicted test
     // (a select, then a jump), rather than two on the unpredictable s.unloading.
-    if (s.unloading ? up : down) [[unlikely]] {
-      if constexpr (Bookkeeping) ++s.reversals;
-      if (down) {
-        begin_unloading(c, s);
-      } else {  // reloading at slope k(1) from where we are
-        const double phi = last_force(c, s);
-        close_branch(c, s);
-        s.unloading = false;
-        s.xr = s.xi;
-        s.fr = phi;
-      }
-    }
+    if (s.unloading ? up : down) [[unlikely]] turn(c, s, down);
     double phi;
     if constexpr (Bookkeeping) {
       const double dw = work_along(c, s, s.xi, x);
@@ -260,9 +277,10 @@ struct PourninPath {
       s.phi = c.k1 * x;
       s.E = s.W = 0.5 * c.k1 * x * x;
     } else {
-      s.E = s.W = 0.0;  // at the start of the branch, the origin
+      s.E = 0.0;  // at the start of the branch, the origin
+      if constexpr (keeps_gross) s.W = 0.0;
     }
-    s.R = 0.0;
+    if constexpr (keeps_gross) s.R = 0.0;
     s.xr = s.fr = s.xx = s.k2a = 0.0;
     s.unloading = false;
     s.branch = x > 0 ? Branch::loading : Branch::none;

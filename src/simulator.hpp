@@ -639,12 +639,16 @@ class Simulator {
 #endif
   }
   static constexpr std::uint32_t prefetch_ahead = DEM_PREFETCH;
-  // Slot records larger than this (the paper's model: 208 bytes, Walton's 144) are prefetched
-  // too: with the near list's gaps in the stream, that gained the paper's model 1.12 - 1.15 at
-  // 80k and 320k, and Walton 1.06 - 1.09 there once the near list got thinner (2.5 of 3.9
-  // slots per grain); the viscoelastic records (80 bytes) lose 0 - 2 % with it (README,
-  // "Prefetch").
+  // Slot records larger than this (the paper's model: 176 bytes, 208 when measured; Walton's
+  // 144) are prefetched too: with the near list's gaps in the stream, that gained the paper's
+  // model 1.12 - 1.15 at 80k and 320k, and Walton 1.06 - 1.09 there once the near list got
+  // thinner (2.5 of 3.9 slots per grain); the viscoelastic records (80 bytes) lose 0 - 2 % with
+  // it (README, "Prefetch").
   static constexpr std::size_t prefetch_record_above = 128;
+  // A record's lines are prefetched at its start and every 64 bytes on; with records on 16-byte
+  // boundaries that reaches its last byte only if it lies within 15 bytes of the last prefetch
+  // (144 and 208 bytes do; the paper's lean record, 176, does not on half its slots).
+  static constexpr bool prefetch_record_end = (sizeof(SlotState) - 1) % 64 >= 16;
   // A quarter of the 3-vectors (24 bytes) straddle two cache lines, and a prefetch brings one.
   // Once the partners' data outgrow the caches, the second line and the radius are worth
   // prefetches of their own: 1.06 - 1.12 (viscoelastic), 1.06 - 1.11 (Walton), 1.14 - 1.21 (the
@@ -1184,6 +1188,7 @@ class Simulator {
             if constexpr (sizeof(SlotState) > prefetch_record_above) {  // README, "Prefetch"
               const char* r = reinterpret_cast<const char*>(rec + ea);
               for (std::size_t b = 0; b < sizeof(SlotState); b += 64) __builtin_prefetch(r + b, 1);
+              if constexpr (prefetch_record_end) __builtin_prefetch(r + sizeof(SlotState) - 1, 1);
             }
             __builtin_prefetch(p.x + q);
             __builtin_prefetch(p.v + q);

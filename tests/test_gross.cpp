@@ -451,8 +451,12 @@ void lean_follows_book() {
     }
     const PathEnergies q = Lean::energies(cl, l);
     BOOST_REQUIRE_SMALL(q.E - b.E, 1e-12 * w_scale * 8);
-    BOOST_REQUIRE_SMALL(q.W - b.W, 1e-12 * w_scale * 8);
-    BOOST_REQUIRE_SMALL(q.R - b.R, 1e-12 * w_scale * 8);
+    if constexpr (Lean::keeps_gross) {
+      BOOST_REQUIRE_SMALL(q.W - b.W, 1e-12 * w_scale * 8);
+      BOOST_REQUIRE_SMALL(q.R - b.R, 1e-12 * w_scale * 8);
+    } else {
+      BOOST_REQUIRE(std::isnan(q.W) && std::isnan(q.R));  // not kept: the printed target reads E alone
+    }
   }
   BOOST_CHECK_EQUAL(branches_seen & 0x1e, 0x1e);  // loading, 2a, 2b and reloading all visited
   // Tangential: the same law through ScalarTangential, with the Coulomb cut and reversals.
@@ -483,4 +487,8 @@ void lean_follows_book() {
 BOOST_AUTO_TEST_CASE(lean_state_follows_the_bookkept_path) {
   lean_follows_book<PrintedReference>();
   lean_follows_book<GrossReference>();
+  // The printed reading's lean state carries no W and R (16 bytes per path), the gross one does.
+  static_assert(!PourninPath<PrintedReference, false>::keeps_gross && PourninPath<GrossReference, false>::keeps_gross);
+  BOOST_CHECK_EQUAL(sizeof(PourninPath<GrossReference, false>::State) - sizeof(PourninPath<PrintedReference, false>::State),
+                    2 * sizeof(double));
 }
