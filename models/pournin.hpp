@@ -119,12 +119,14 @@ struct PourninPath {
   static PathEnergies energies(const Coeffs& c, const State& s) {
     if constexpr (Bookkeeping) {
       return {s.E, s.W, s.R};
-    } else if constexpr (keeps_gross) {
-      const double w = work_along(c, s, s.xr, s.xi);
-      return {s.E + w, s.unloading ? s.W : s.W + w, s.unloading ? s.R - w : s.R};
     } else {
-      constexpr double none = std::numeric_limits<double>::quiet_NaN();
-      return {s.E + work_along(c, s, s.xr, s.xi), none, none};
+      const double w = work_along(c, s, s.xr, s.xi);  // along the open branch
+      if constexpr (keeps_gross) {
+        return {s.E + w, s.unloading ? s.W : s.W + w, s.unloading ? s.R - w : s.R};
+      } else {
+        constexpr double none = std::numeric_limits<double>::quiet_NaN();
+        return {s.E + w, none, none};
+      }
     }
   }
 
@@ -233,7 +235,8 @@ struct PourninPath {
   }
 
   // A reversal: the branch ends at s.xi and the next starts there. Out of the slot loop's way
-  // (GCC otherwise inlines it there once it is small enough; 0.96 on the 20k bed).
+  // (inlined there, by our reading of the binary's symbols, once it was small enough: 0.96 on
+  // the 20k bed).
   [[gnu::cold, gnu::noinline]] static void turn(const Coeffs& c, State& s, bool down) {
     if constexpr (Bookkeeping) ++s.reversals;
     if (down) {
@@ -275,12 +278,11 @@ struct PourninPath {
     s.xi = x;
     if constexpr (Bookkeeping) {
       s.phi = c.k1 * x;
-      s.E = s.W = 0.5 * c.k1 * x * x;
+      s.E = 0.5 * c.k1 * x * x;
     } else {
       s.E = 0.0;  // at the start of the branch, the origin
-      if constexpr (keeps_gross) s.W = 0.0;
     }
-    if constexpr (keeps_gross) s.R = 0.0;
+    if constexpr (keeps_gross) { s.W = s.E; s.R = 0.0; }  // nothing given back yet
     s.xr = s.fr = s.xx = s.k2a = 0.0;
     s.unloading = false;
     s.branch = x > 0 ? Branch::loading : Branch::none;
