@@ -234,9 +234,9 @@ struct PourninPath {
     return 0.5 * (fa + fb) * (b - a);
   }
 
-  // A reversal: the branch ends at s.xi and the next starts there. Out of the slot loop's way
-  // (inlined there, by our reading of the binary's symbols, once it was small enough: 0.96 on
-  // the 20k bed).
+  // A reversal: the branch ends at s.xi and the next starts there. Out of the slot loop's way:
+  // GCC inlined it there, by our reading of the binary's symbols, once it was small enough
+  // (0.96 on the 20k bed).
   [[gnu::cold, gnu::noinline]] static void turn(const Coeffs& c, State& s, bool down) {
     if constexpr (Bookkeeping) ++s.reversals;
     if (down) {
