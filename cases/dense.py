@@ -34,6 +34,14 @@ COLOR = {"viscoelastic": "tab:blue", "walton": "tab:orange", "pournin": "tab:gre
 LABEL = {"viscoelastic": "viscoelastic", "walton": "Walton-Braun", "pournin": "paper's model, printed",
          "pournin_gross": "paper's model, gross"}
 HEIGHTS = [0.01, 0.05, 0.2]  # drop heights (m): impact speeds 0.44, 0.99, 1.98 m/s
+# The impacts' contact duration. The deepest overlap under the projectile grows as v t_c: at the
+# deposition's 0.1 ms it reached 15 % of a radius at 1 m/s, and at 2 m/s the run stopped at the
+# simulator's 20 % (grains going through each other). A quarter of it keeps the deepest below 10 %
+# at 2 m/s (the report's "deepest overlap / R" column says what each run reached). The impact bed
+# is deposited with it too: a bed settled at 0.1 ms and then made 16 times stiffer is not at rest
+# (its overlaps push it apart), and in a 2 ms relax its contacts gave up 2 - 5 % of the energy a
+# 1 cm drop brings, on top of it (dissipated / brought 1.02 - 1.05; a 5 or 10 ms relax: 1.007, 1.063).
+IMPACT_T_C = 2.5e-5
 
 
 REUSE = False  # --reuse: keep the runs already in OUT/runs
@@ -98,6 +106,8 @@ def main(argv=None):
     ap.add_argument("--bed-width", type=float, default=0.016, help="impact bed: periodic side (m)")
     ap.add_argument("--diameter", type=float, default=0.004, help="projectile diameter (m), steel")
     ap.add_argument("--heights", type=float, nargs="+", default=HEIGHTS)
+    ap.add_argument("--impact-t-c", type=float, default=IMPACT_T_C,
+                    help="contact duration of the impact bed's deposition and of the impacts (s)")
     ap.add_argument("--rest-grains", type=int, default=500, help="the rest test's bed")
     ap.add_argument("--rest-ke", type=float, default=1e-9, help="the rest test's criterion, of N m g d")
     ap.add_argument("--rest-time", type=float, default=0.5, help="the rest test's longest run (s)")
@@ -124,7 +134,8 @@ def main(argv=None):
     with cf.ThreadPoolExecutor(max_workers=a.jobs) as pool:
         bed_dir = os.path.join(runs, "bed")
         jobs["bed"] = pool.submit(run, exe("deposition", "viscoelastic"),
-                                  ["--grains", str(a.bed_grains), "--width", str(a.bed_width), "--max-time", "1"], bed_dir)
+                                  ["--grains", str(a.bed_grains), "--width", str(a.bed_width), "--max-time", "1",
+                                   "--t-c", str(a.impact_t_c)], bed_dir)
         for m in MODELS:
             jobs[m] = pool.submit(run, exe("deposition", m), ["--grains", str(a.grains), "--width", str(a.width),
                                                             "--max-time", str(a.max_time)],
@@ -172,7 +183,8 @@ def main(argv=None):
         jobs = {}
         for m in MODELS:
             for h in a.heights:
-                args = ["--bed", bed_file, "--diameter", str(a.diameter), "--drop-height", str(h), "--max-time", "0.1"]
+                args = ["--bed", bed_file, "--diameter", str(a.diameter), "--drop-height", str(h), "--max-time", "0.1",
+                        "--t-c", str(a.impact_t_c)]
                 if a.vtk and h == a.heights[len(a.heights) // 2] and m in ("pournin", "pournin_gross", "viscoelastic"):
                     args += ["--vtk-every", "500"]
                 jobs[(m, h)] = pool.submit(run, exe("impact", m), args, os.path.join(runs, f"impact_{m}_h{h:g}"))
@@ -191,7 +203,7 @@ def main(argv=None):
                 continue
             rows.append([m, h, s["impact_speed"], s["final_depth"], s["max_depth"], s["total_drop"],
                          s["stopping_time"], s["dissipated"] / (s["impact_energy"] + s["potential_lost"]),
-                         s["energy_balance_error"], s["wall_seconds"]])
+                         s["energy_balance_error"], s["max_overlap_over_radius"], s["wall_seconds"]])
             pts.append((s["total_drop"], s["final_depth"]))
             if h == mid:
                 pen = read_csv(os.path.join(runs, f"impact_{m}_h{h:g}", "penetration.csv"))
@@ -218,28 +230,30 @@ def main(argv=None):
     plt.close(fig)
     write_csv(os.path.join(out, "impact.csv"),
               ["model", "drop_height", "impact_speed", "final_depth", "max_depth", "total_drop", "stopping_time",
-               "dissipated_over_energy_brought", "energy_balance_error", "wall_seconds"], rows)
+               "dissipated_over_energy_brought", "energy_balance_error", "max_overlap_over_radius", "wall_seconds"], rows)
 
     report += ["## Dense scenes: a projectile falling on a bed", "",
                f"A bed of {bed['grains']} grains deposited once (`deposition-viscoelastic --grains {a.bed_grains} "
-               f"--width {a.bed_width}`: packing fraction {bed['packing_fraction']:.3f}, surface at "
-               f"{1e3 * bed['surface']:.1f} mm), then `impact-<model> --diameter {a.diameter} --drop-height h` for "
-               "every model (steel, 7800 kg/m^3; the bed first relaxes 2 ms under the model; same contact parameters "
-               "as the deposition; energy ledger on). Depth: the projectile's bottom below the bed surface; the run "
+               f"--width {a.bed_width} --t-c {a.impact_t_c:g}`: packing fraction {bed['packing_fraction']:.3f}, surface at "
+               f"{1e3 * bed['surface']:.1f} mm), then `impact-<model> --diameter {a.diameter} --drop-height h "
+               f"--t-c {a.impact_t_c:g}` for every model (steel, 7800 kg/m^3; the bed first relaxes 2 ms under the "
+               "model; the depositions' contact parameters but for t_c, shorter so that the deepest overlap stays a "
+               "few per cent of a radius at 2 m/s; energy ledger on). Depth: the projectile's bottom below the bed surface; the run "
                "stops 5 ms after the projectile has slowed below 1 % of its impact speed for good. Dissipated: the "
                "contacts' exact work lost, over the energy brought (kinetic energy at impact plus the potential "
-               "energy lost after it, projectile and bed).", "",
+               "energy lost after it, projectile and bed). Deepest overlap: of any two grains, over the smaller "
+               "radius, every 10 steps.", "",
                "![impact](impact_depth.png)", "",
                "| model | h (m) | v (m/s) | final depth (mm) | deepest (mm) | H = h + d (m) | stopping time (ms) | "
-               "dissipated / brought | energy balance error | wall time (s) |",
-               "|---|---|---|---|---|---|---|---|---|---|"]
+               "dissipated / brought | energy balance error | deepest overlap / R | wall time (s) |",
+               "|---|---|---|---|---|---|---|---|---|---|---|"]
     for r in rows:
         if r[2] == "error":
-            report.append(f"| {LABEL[r[0]]} | {r[1]:g} | error: {r[3]} | | | | | | | |")
+            report.append(f"| {LABEL[r[0]]} | {r[1]:g} | error: {r[3]} | | | | | | | | |")
             continue
         st = f"{1e3 * r[6]:.1f}" if r[6] is not None else "not stopped"
         report.append(f"| {LABEL[r[0]]} | {r[1]:g} | {r[2]:.2f} | {1e3 * r[3]:.2f} | {1e3 * r[4]:.2f} | {r[5]:.4f} | "
-                      f"{st} | {r[7]:.3f} | {r[8]:.1e} | {r[9]:.0f} |")
+                      f"{st} | {r[7]:.3f} | {r[8]:.1e} | {r[9]:.3f} | {r[10]:.0f} |")
     report.append("")
 
     # 3. Does a bed come to rest? The criterion above (1e-5 N m g d) is met by every model: in a

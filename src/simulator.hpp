@@ -305,6 +305,23 @@ class Simulator {
     if constexpr (any_periodic) x += image_shift(c.image, box.length());
     return x;
   }
+  // The deepest overlap of two grains in contact now, over the smaller radius: a pass over the
+  // slots, for scenes that watch how soft their contacts are (the slot loop itself stops a run
+  // beyond deepest_overlap).
+  double largest_overlap_ratio() const {
+    const Particles& p = particles;
+    double worst = 0.0;
+    for (std::uint32_t i = 0; i < pairs_.grains(); ++i)
+      for (std::uint32_t e = pairs_.rows.row[i]; e < pairs_.rows.row[i + 1]; ++e) {
+        if (!pairs_.on[e]) continue;
+        const std::uint32_t j = pairs_.rows.other[e];
+        Vec3 xj = p.x[j];
+        if constexpr (any_periodic) xj += image_shift(pairs_.image(e), box.length());
+        const double overlap = p.R[i] + p.R[j] - std::sqrt(norm2(xj - p.x[i]));
+        worst = std::max(worst, overlap / std::min(p.R[i], p.R[j]));
+      }
+    return worst;
+  }
   // Memory the contact table holds, per slot: record, exchange, three indices (partner, column
   // slot, near slot), three bytes (in contact, scattered directly, kept by the near list) and
   // the periodic image.

@@ -1,10 +1,11 @@
 // ParaView output of a running simulation: three streams under DIR, each a .pvd collection
 // of .vtu frames (vtk_writer.hpp):
 //   particles.pvd  one vertex per grain: id, radius, mass, velocity, angular_velocity, force,
-//                  kinetic_energy, coordination, and the scene's own (Scene::particle_fields)
+//                  kinetic_energy, coordination, and the scene's own (Scene::particle_fields);
+//                  points in memory order, which re-sorting changes; id (Particles::id) does not
 //   contacts.pvd   one line per contact, grain centre to grain centre (wall contact: grain
 //                  centre to its contact point on the wall), each file standalone; cell data:
-//                  particle_i, particle_j, wall, normal, normal_force, normal_overlap,
+//                  particle_i, particle_j (ids), wall, normal, normal_force, normal_overlap,
 //                  [tangential_force, tangential_overlap], stored_energy,
 //                  dissipated_energy, work_in, work_returned, and the model's own fields
 //                  (Model::output: e.g. the branch of the hysteretic laws, legend in the
@@ -60,7 +61,7 @@ Mesh particle_mesh(const Sim& sim) {
   for (std::size_t k = 0; k < p.size(); ++k) {
     m.points.push_back(p.x[k]);
     m.cells.push_back({static_cast<std::int64_t>(k)});
-    f.add("id", double(k), true);
+    f.add("id", p.id[k], true);  // the grain's own id: re-sorting moves grains in memory, not their ids
     f.add("radius", p.R[k]);
     f.add("mass", p.m[k]);
     f.add("velocity", p.v[k]);
@@ -88,9 +89,11 @@ Mesh contact_mesh(const Sim& sim) {
   Mesh m;
   m.kind = CellKind::line;
   FieldSet f;
-  auto describe = [&](const Record& c, int wall) {
-    f.add("particle_i", c.i, true);
-    f.add("particle_j", wall < 0 ? double(c.j) : -1.0, true);
+  // The grains by their ids (the particles' "id", the error messages), not by where re-sorting
+  // has put them in memory; a wall contact's particle_j is -1.
+  auto describe = [&](const Record& c, int wall, double id_i, double id_j) {
+    f.add("particle_i", id_i, true);
+    f.add("particle_j", id_j, true);
     f.add("wall", wall, true);
     f.add("normal", c.u);
     if constexpr (Sim::keep_forces) f.add("normal_force", c.normal_force);  // (not kept: no field)
@@ -117,7 +120,7 @@ Mesh contact_mesh(const Sim& sim) {
     if constexpr (requires { Scene::contact_fields(sim, c, wall >= 0, [](const char*, double, bool) {}); })
       Scene::contact_fields(sim, c, wall >= 0, [&](const char* name, double v, bool integer) { f.add(name, v, integer); });
   };
-  describe(Record{}, -1);  // declare every field, even for a frame without contacts
+  describe(Record{}, -1, 0, 0);  // declare every field, even for a frame without contacts
   f.clear_values();
   auto line = [&](const Vec3& a, const Vec3& b) {
     const auto n = static_cast<std::int64_t>(m.points.size());
@@ -127,12 +130,12 @@ Mesh contact_mesh(const Sim& sim) {
   };
   for (const auto& c : sim.pair_contact_states()) {
     line(p.x[c.i], sim.partner_position(c));  // across the periodic boundary if need be
-    describe(c, -1);
+    describe(c, -1, p.id[c.i], p.id[c.j]);
   }
   for (const auto& c : sim.wall_contacts()) {
     const Wall& w = sim.walls[c.j];
     line(p.x[c.i], p.x[c.i] - (p.x[c.i] - w.point).dot(w.normal) * w.normal);
-    describe(c, static_cast<int>(c.j));
+    describe(c, static_cast<int>(c.j), p.id[c.i], -1.0);
   }
   m.cell_data = f.take();
   if constexpr (Model::hysteretic) m.field_data.emplace_back("branch_legend", branch_legend);

@@ -249,6 +249,26 @@ BOOST_AUTO_TEST_CASE(large_grains_see_no_image_along_a_closed_axis) {
   BOOST_CHECK_EQUAL(contacts_under_a_large_grain<CellGrid>(), 0u);
 }
 
+// largest_overlap_ratio (what the impact reports of the deepest moment) is the deepest overlap
+// of the contact records, over the smaller radius, across the periodic boundary too: on the
+// jittered lattice, whose neighbours overlap by up to a tenth of R0, after re-sorting.
+BOOST_AUTO_TEST_CASE(largest_overlap_ratio_is_the_records_deepest) {
+  Simulator<Viscoelastic, Periodic<CellGrid>> sim(Viscoelastic::Params::calibrate(spec()), 1e-6);
+  fill(sim, 600, 2, 5);
+  sim.skin = 0.5e-3;
+  sim.resort_every = 1;
+  for (int k = 0; k < 20; ++k) sim.step();
+  double deepest = 0.0;
+  std::size_t across = 0;
+  for (const auto& c : sim.pair_contacts()) {
+    deepest = std::max(deepest, c.overlap / std::min(sim.particles.R[c.i], sim.particles.R[c.j]));
+    across += c.image != no_image;
+  }
+  BOOST_REQUIRE_GT(across, 0u);
+  BOOST_REQUIRE_GT(deepest, 0.01);
+  BOOST_CHECK_EQUAL(sim.largest_overlap_ratio(), deepest);  // the same formula on the same positions
+}
+
 // The memory order first cuts the grains in two at the median, across the axis whose cut is
 // smallest (two planes along a periodic axis, so its cut counts twice): every grain of the first
 // half lies below every grain of the second along that axis. The large grains go last; the

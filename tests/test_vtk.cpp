@@ -85,7 +85,7 @@ BOOST_AUTO_TEST_CASE(round_trip_matches_the_simulator) {
       BOOST_CHECK_LE((P.points[k] - p.x[k]).norm(), tol * p.x[k].norm());
       BOOST_CHECK_EQUAL(P.cells[k].size(), 1u);
       BOOST_CHECK_EQUAL(P.cells[k][0], static_cast<std::int64_t>(k));
-      BOOST_CHECK_EQUAL(field(P, "id", false).values[k], double(k));
+      BOOST_CHECK_EQUAL(field(P, "id", false).values[k], double(p.id[k]));
       if (!opt.ascii) {
         BOOST_CHECK_EQUAL(field(P, "radius", false).values[k], p.R[k]);
         BOOST_CHECK_EQUAL(field(P, "mass", false).values[k], p.m[k]);
@@ -114,8 +114,8 @@ BOOST_AUTO_TEST_CASE(round_trip_matches_the_simulator) {
                             : Vec3(p.x[c.j]);
       BOOST_CHECK_LE((a - p.x[c.i]).norm(), tol);
       BOOST_CHECK_LE((b - end).norm(), tol);
-      BOOST_CHECK_EQUAL(field(C, "particle_i", true).values[k], double(c.i));
-      BOOST_CHECK_EQUAL(field(C, "particle_j", true).values[k], wall ? -1.0 : double(c.j));
+      BOOST_CHECK_EQUAL(field(C, "particle_i", true).values[k], double(p.id[c.i]));
+      BOOST_CHECK_EQUAL(field(C, "particle_j", true).values[k], wall ? -1.0 : double(p.id[c.j]));
       BOOST_CHECK_EQUAL(field(C, "wall", true).values[k], wall ? double(c.j) : -1.0);
       BOOST_CHECK_EQUAL(field(C, "branch", true).values[k], double(int(c.normal.branch)));
       if (opt.ascii) return;
@@ -144,6 +144,74 @@ BOOST_AUTO_TEST_CASE(round_trip_matches_the_simulator) {
     for (const Vec3& q : W.points) BOOST_CHECK_SMALL(q.z(), 1e-15);  // on the plane
     fs::remove_all(dir);
   }
+}
+
+// Dense scenes re-sort the grains in memory along a space-filling curve: the points' order
+// changes, a grain's id must not. The output names grains by id (Particles::id), as the error
+// messages do, so a grain or a contact can be followed from frame to frame
+// (paraview/force_overlap.py) and the grain an error names found in its last frame. Until
+// 24 December the output wrote the memory index: in the main job's failed 20 cm impacts the
+// message named grains 5693 and 5848, and the last frame gave the same pair ids 4035 and 5889.
+struct Sorted : SceneTraits {
+  static constexpr bool gravity = true, walls = true;
+  static constexpr std::array<bool, 3> periodic{true, true, false};
+  using Neighbours = CellGrid;
+};
+BOOST_AUTO_TEST_CASE(grains_keep_their_ids_when_re_sorted) {
+  ContactSpec s;
+  s.e_n = 0.9; s.e_t = 0.9; s.t_c = 1e-4; s.mu = 0.5;
+  Simulator<Viscoelastic, Sorted> sim(Viscoelastic::Params::calibrate(s), 1e-6);
+  const double R = 1e-3, L = 10 * 2 * R;
+  sim.box.lo = Vec3(0, 0, 0);
+  sim.box.hi = Vec3(L, L, 1.0);
+  sim.gravity = Vec3(0, 0, -9.81);
+  sim.walls.push_back(Wall{Vec3::Zero(), Vec3::UnitZ(), L});
+  sim.skin = 0.2 * R;
+  sim.resort_every = 1;  // at every build, the first one included
+  // Three layers of 10 x 10 in a lattice of spacing 1.98 R (neighbours overlap by 1 %), added
+  // from the top layer down and each row backwards: far from the curve's order.
+  const double a = 1.98 * R, m = 2500 * 4.0 / 3.0 * pi * R * R * R;
+  for (int k = 299; k >= 0; --k)
+    sim.particles.add(Vec3((k % 10 + 0.5) * a, (k / 10 % 10 + 0.5) * a, 0.99 * R + (k / 100) * a), R, m);
+  for (int k = 0; k < 5; ++k) sim.step();
+  const auto& p = sim.particles;
+  std::size_t moved = 0;
+  for (std::size_t k = 0; k < p.size(); ++k) moved += p.id[k] != k;
+  BOOST_REQUIRE_GT(moved, p.size() / 2);  // the re-sort did move them
+  BOOST_REQUIRE(!sim.pair_contacts().empty());
+  BOOST_REQUIRE(!sim.wall_contacts().empty());
+
+  const fs::path dir = fresh_dir("sorted");
+  VtkOutput out(dir, 1, vtk::Options{});
+  out(sim);
+  const vtk::Mesh P = vtk::read_vtu(dir / "particles_000000.vtu");
+  const auto& id = field(P, "id", false).values;
+  BOOST_REQUIRE_EQUAL(id.size(), p.size());
+  for (std::size_t k = 0; k < p.size(); ++k) {
+    BOOST_CHECK_EQUAL(id[k], double(p.id[k]));
+    BOOST_CHECK_EQUAL((P.points[k] - p.x[sim.index_of(p.id[k])]).norm(), 0.0);
+  }
+  // Grain g was added (k = 299 - g) at the lattice site of k: its point is there still (the
+  // grains have moved by far less than a spacing in 5 microseconds).
+  for (std::size_t k = 0; k < p.size(); ++k) {
+    const int g = static_cast<int>(id[k]), site = 299 - g;
+    const Vec3 x0((site % 10 + 0.5) * a, (site / 10 % 10 + 0.5) * a, 0.99 * R + (site / 100) * a);
+    BOOST_CHECK_LT((P.points[k] - x0).norm(), 0.01 * R);
+  }
+  const vtk::Mesh C = vtk::read_vtu(dir / "contacts_000000.vtu");
+  const auto &ci = field(C, "particle_i", true).values, &cj = field(C, "particle_j", true).values;
+  const auto& pc = sim.pair_contacts();
+  const auto& wc = sim.wall_contacts();
+  BOOST_REQUIRE_EQUAL(ci.size(), pc.size() + wc.size());
+  for (std::size_t k = 0; k < pc.size(); ++k) {
+    BOOST_CHECK_EQUAL(ci[k], double(p.id[pc[k].i]));
+    BOOST_CHECK_EQUAL(cj[k], double(p.id[pc[k].j]));
+  }
+  for (std::size_t k = 0; k < wc.size(); ++k) {
+    BOOST_CHECK_EQUAL(ci[pc.size() + k], double(p.id[wc[k].i]));
+    BOOST_CHECK_EQUAL(cj[pc.size() + k], -1.0);
+  }
+  fs::remove_all(dir);
 }
 
 // A scene without tangential forces writes no tangential field; a model without branches

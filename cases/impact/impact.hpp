@@ -113,6 +113,7 @@ struct Running {
   bool impacted = false;  // the relax is over and the projectile is in
   double t0 = 0, ke0 = 0, pe0 = 0, stored0 = 0, z_start = 0, slow_since = -1;
   double path_dissipated = 0, max_depth = 0;
+  double max_overlap = 0;  // the deepest pair overlap over the smaller radius, every 10 steps
   std::size_t max_projectile_contacts = 0;
   SceneStability stability;  // the scene's time-step bound, looked at every 64 / 500 steps
 };
@@ -232,7 +233,11 @@ Result run(const Config& cfg, Hook&& hook, Progress&& progress) {
     const Vec3& v = run.particles.v[k];
     const double depth = st.z_start - (run.particles.x[k].z() - Rp);
     st.max_depth = std::max(st.max_depth, depth);
-    if (run.steps % 10 == 0) res.samples.push_back({run.time - t0, depth, v.norm()});
+    if (run.steps % 10 == 0) {
+      res.samples.push_back({run.time - t0, depth, v.norm()});
+      // How soft the contacts are under the impact (the deepest moment, not the bed at rest).
+      st.max_overlap = std::max(st.max_overlap, run.largest_overlap_ratio());
+    }
     const bool slow = v.norm() < 0.01 * std::max(res.v0, 1e-3);
     if (slow && st.slow_since < 0) st.slow_since = run.time - t0;
     if (!slow) st.slow_since = -1;
@@ -250,6 +255,7 @@ Result run(const Config& cfg, Hook&& hook, Progress&& progress) {
   }
   res.max_depth = st.max_depth;
   res.max_projectile_contacts = st.max_projectile_contacts;
+  res.max_overlap_ratio = std::max(st.max_overlap, run.largest_overlap_ratio());
   res.stability = st.stability;
   res.path_dissipated = st.path_dissipated;
   const double z_start = st.z_start, ke0 = st.ke0, pe0 = st.pe0, stored0 = st.stored0;
@@ -266,10 +272,7 @@ Result run(const Config& cfg, Hook&& hook, Progress&& progress) {
   double work = run.contact_work();
   double stored = 0;
   if constexpr (keeps_books<typename Simulator<Model, Scene>::model_type>()) {
-    for (const auto& cc : run.pair_contacts()) {
-      stored += cc.normal.ledger.stored + cc.tangential.state.ledger.stored;
-      res.max_overlap_ratio = std::max(res.max_overlap_ratio, cc.overlap / std::min(run.particles.R[cc.i], run.particles.R[cc.j]));
-    }
+    for (const auto& cc : run.pair_contacts()) stored += cc.normal.ledger.stored + cc.tangential.state.ledger.stored;
     for (const auto& cc : run.wall_contacts()) stored += cc.normal.ledger.stored + cc.tangential.state.ledger.stored;
   }
   res.stored = stored;
