@@ -344,6 +344,24 @@ BOOST_AUTO_TEST_CASE(collision_across_the_periodic_boundary) {
   BOOST_CHECK_GT((inside.first[0] - Vec3(0.1, 0.01, 0)).norm(), 0.05);  // they did collide
 }
 
+// largest_overlap_ratio for a pair that touches only across x = L: 5 % of R, as inside the box.
+BOOST_AUTO_TEST_CASE(largest_overlap_ratio_across_the_boundary) {
+  auto deepest = [](double x0) {
+    Simulator<Viscoelastic, Gas> sim(Viscoelastic::Params::calibrate(spec()), 1e-6);
+    const double R = 1e-3, L = 0.02;
+    sim.box.hi = Vec3(L, L, L);
+    auto wrap = [&](double x) { return x - L * std::floor(x / L); };
+    sim.particles.add(Vec3(wrap(x0 - 0.975 * R), 0.5 * L, 0.5 * L), R, 1e-5, Vec3::Zero());
+    sim.particles.add(Vec3(wrap(x0 + 0.975 * R), 0.5 * L, 0.5 * L), R, 1e-5, Vec3::Zero());
+    sim.step();
+    BOOST_REQUIRE_EQUAL(sim.pair_contact_count(), 1u);
+    return sim.largest_overlap_ratio();
+  };
+  const double inside = deepest(0.01), across = deepest(0.0);
+  BOOST_CHECK_CLOSE_FRACTION(inside, 0.05, 1e-3);  // one step of 1 us moves them by ~1e-11 m
+  BOOST_CHECK_CLOSE_FRACTION(across, inside, 1e-9);  // round-off of positions ~1e-2 m
+}
+
 // The same across each face of a box whose sides differ (L, 1.5 L, 2 L): each image is shifted
 // by its own axis's length (a cube cannot tell the axes apart). Same round-off bounds.
 BOOST_AUTO_TEST_CASE(collision_across_each_face_of_a_box) {
