@@ -312,14 +312,11 @@ class Simulator {
     const Particles& p = particles;
     double worst = 0.0;
     for (std::uint32_t i = 0; i < pairs_.grains(); ++i)
-      for (std::uint32_t e = pairs_.rows.row[i]; e < pairs_.rows.row[i + 1]; ++e) {
-        if (!pairs_.on[e]) continue;
-        const std::uint32_t j = pairs_.rows.other[e];
-        Vec3 xj = p.x[j];
-        if constexpr (any_periodic) xj += image_shift(pairs_.image(e), box.length());
-        const double overlap = p.R[i] + p.R[j] - std::sqrt(norm2(xj - p.x[i]));
-        worst = std::max(worst, overlap / std::min(p.R[i], p.R[j]));
-      }
+      for (std::uint32_t e = pairs_.rows.row[i]; e < pairs_.rows.row[i + 1]; ++e)
+        if (pairs_.on[e]) {
+          const std::uint32_t j = pairs_.rows.other[e];
+          worst = std::max(worst, pair_overlap(i, e) / std::min(p.R[i], p.R[j]));
+        }
     return worst;
   }
   // Memory the contact table holds, per slot: record, exchange, three indices (partner, column
@@ -1024,6 +1021,15 @@ class Simulator {
     return out;
   }
 
+  // Pair slot e of row i: its overlap at the present positions (what the slot loop computes,
+  // with j's periodic image).
+  double pair_overlap(std::uint32_t i, std::uint32_t e) const {
+    const Particles& p = particles;
+    const std::uint32_t j = pairs_.rows.other[e];
+    Vec3 xj = p.x[j];
+    if constexpr (any_periodic) xj += image_shift(pairs_.image(e), box.length());
+    return p.R[i] + p.R[j] - std::sqrt(norm2(xj - p.x[i]));
+  }
   // The record of a slot: its state, plus what the last evaluation gave (force f on j).
   Record record_of(const SlotState& c, std::uint32_t i, std::uint32_t j) const {
     Record r;
@@ -1050,7 +1056,7 @@ class Simulator {
       r.overlap = p.R[i] - dot(p.x[i] - walls[j].point, walls[j].normal);
     } else {
       if constexpr (any_periodic) r.image = T.image(e);
-      r.overlap = p.R[i] + p.R[j] - std::sqrt(norm2(partner_position(r) - p.x[i]));
+      r.overlap = pair_overlap(i, e);
     }
     r.m_eff = T.rec[e].m_eff;
     return r;

@@ -250,8 +250,9 @@ BOOST_AUTO_TEST_CASE(large_grains_see_no_image_along_a_closed_axis) {
 }
 
 // largest_overlap_ratio (what the impact reports of the deepest moment) is the deepest overlap
-// of the contact records, over the smaller radius, across the periodic boundary too: on the
-// jittered lattice, whose neighbours overlap by up to a tenth of R0, after re-sorting.
+// of the contact records, over the smaller radius: on the jittered lattice, whose neighbours
+// overlap by up to a tenth of R0, after re-sorting. (Its deepest contact lies inside the box:
+// the periodic image is the next test's.)
 BOOST_AUTO_TEST_CASE(largest_overlap_ratio_is_the_records_deepest) {
   Simulator<Viscoelastic, Periodic<CellGrid>> sim(Viscoelastic::Params::calibrate(spec()), 1e-6);
   fill(sim, 600, 2, 5);
