@@ -1418,14 +1418,15 @@ class Simulator {
   }
 
   // Work on each contact over one kick of length h: -h f . (v_c before + v_c after)/2, the
-  // contact's exact share of the kinetic energy change (see kick()).
+  // contact's exact share of the kinetic energy change (see kick()). Over the threads by rows:
+  // a slot's work is its own row's alone, so the bits do not depend on the thread count.
   void book_kick(double h) {
     const Particles& p = particles;
     auto mean_v = [&](std::size_t k) -> Vec3 { return 0.5 * (p.v[k] + p.v_old[k]); };
     auto mean_w = [&](std::size_t k) -> Vec3 {
       if constexpr (rotation) return 0.5 * (p.w[k] + p.w_old[k]); else return Vec3::Zero();
     };
-    for (std::size_t i = 0; i < pairs_.grains(); ++i)
+    for_each_index(static_cast<long>(pairs_.grains()), parallel_grains, [&](long i) {
       for (std::uint32_t e = pairs_.rows.row[i]; e < pairs_.rows.row[i + 1]; ++e) {
         SlotState& c = pairs_.rec[e];
         if (!pairs_.on[e]) continue;
@@ -1433,14 +1434,16 @@ class Simulator {
         const Vec3 vc = contact_velocity(c.u, mean_v(i), mean_v(j), mean_w(i), mean_w(j), p.R[i], p.R[j]);
         c.work -= h * pairs_.out[e].f.dot(vc);
       }
+    });
     if constexpr (Scene::walls)
-      for (std::size_t i = 0; i < walls_.grains(); ++i)
+      for_each_index(static_cast<long>(walls_.grains()), parallel_grains, [&](long i) {
         for (std::uint32_t e = walls_.rows.row[i]; e < walls_.rows.row[i + 1]; ++e) {
           SlotState& c = walls_.rec[e];
           if (!walls_.on[e]) continue;
           const Vec3 vc = contact_velocity(c.u, Vec3::Zero(), mean_v(i), Vec3::Zero(), mean_w(i), 0.0, p.R[i]);
           c.work -= h * walls_.out[e].f.dot(vc);
         }
+      });
     if constexpr (Scene::gravity)
       for (std::size_t k = 0; k < p.size(); ++k)
         gravity_work_ += h * p.m[k] * gravity.dot(mean_v(k));

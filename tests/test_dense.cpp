@@ -37,6 +37,10 @@ struct Forceless : Periodic<N> {  // the benchmark's choice: pair forces kept on
   static constexpr bool contact_forces = false;
 };
 template <class N>
+struct Booked : Periodic<N> {  // the impact's choice: every kick's work booked per contact
+  static constexpr bool energy_ledger = true;
+};
+template <class N>
 struct Walled : SceneTraits {  // a box of five walls
   static constexpr bool gravity = true, walls = true;
   using Neighbours = N;
@@ -438,6 +442,38 @@ BOOST_AUTO_TEST_CASE_TEMPLATE(bitwise_same_for_one_and_two_threads, Model, Model
   std::size_t differ = 0;
   for (std::size_t k = 0; k < one.size(); ++k) differ += one[k] != two[k];
   BOOST_CHECK_EQUAL(differ, 0u);
+}
+
+// The energy ledger's booking (book_kick) runs over the threads by rows: the same bits on one
+// and two threads, and the balance KE(t) - KE(0) = gravity work - contact work closes on two
+// (a row skipped or booked twice at a block boundary would leave about one contact's work,
+// 1e-4 of the total here, unbalanced).
+BOOST_AUTO_TEST_CASE(ledger_bitwise_same_for_one_and_two_threads) {
+  struct Books {
+    double contact, gravity, ke0, ke;
+    std::vector<Vec3> state;
+  };
+  auto run = [](int threads) {
+    omp_set_num_threads(threads);
+    Simulator<Viscoelastic, Booked<CellGrid>> sim(Viscoelastic::Params::calibrate(spec()), 1e-6);
+    fill(sim, 9000, 4, 11);
+    sim.skin = 0.5e-3;
+    sim.resort_every = 3;
+    const double ke0 = sim.kinetic_energy();
+    for (int k = 0; k < 150; ++k) sim.step();
+    BOOST_REQUIRE_GT(sim.particles.size(), 8192u);  // over the threading threshold
+    return Books{sim.contact_work(), sim.gravity_work(), ke0, sim.kinetic_energy(), positions_and_spins(sim)};
+  };
+  const Books one = run(1), two = run(2);
+  BOOST_CHECK_EQUAL(one.contact, two.contact);
+  BOOST_CHECK_EQUAL(one.gravity, two.gravity);
+  std::size_t differ = 0;
+  for (std::size_t k = 0; k < one.state.size(); ++k) differ += one.state[k] != two.state[k];
+  BOOST_CHECK_EQUAL(differ, 0u);
+  BOOST_REQUIRE_GT(std::abs(two.contact), 1e-3 * two.ke0);  // the contacts did work
+  // Round-off: ~1e5 contact-kicks, each exact to a few ulps of its own work.
+  const double scale = std::max({two.ke0, std::abs(two.contact), std::abs(two.gravity)});
+  BOOST_CHECK_LT(std::abs(two.ke - two.ke0 - (two.gravity - two.contact)), 1e-10 * scale);
 }
 
 // The wall rows' blocks on two threads (wall_block_begin): a single layer of 95 x 95 grains
