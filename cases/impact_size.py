@@ -1,0 +1,165 @@
+#!/usr/bin/python3
+"""Does the impact's depth law depend on the size of the bed? The reproduction's impact bed
+(cases/dense.py: 6000 grains, periodic sides 16 mm, 20.7 mm deep) gives a final depth growing as
+H^0.25 - 0.26 with the total drop H, where experiments on wide, deep beds give H^(1/3) (Uehara et
+al., PRL 90, 194301, 2003). A 4 mm projectile meets its own periodic images 16 mm away and stops
+3 diameters above the floor; experiments find that side walls about a diameter away reduce the
+depth (Seguin, Bertho, Gondret, PRE 78, 010301, 2008) and a near bottom deepens it at low drop
+heights (Nelson et al., PRL 101, 068001, 2008). This script runs one model's impacts at the
+same drop heights on
+
+  - the reproduction's bed (6000 grains, 16 mm sides, 20.7 mm deep);
+  - the same bed tiled 2 x 2 and 3 x 3 sideways (impact --replicate: 32 and 48 mm sides, the
+    same grains and depth, so only the distance to the periodic images changes);
+  - a bed twice as deep (12000 grains, 16 mm sides), deposited the same way;
+
+and fits the exponent of final depth against H on each. Not part of the reproduction (about 80
+minutes on two cores; docs/dense/size has its last report).
+
+    /usr/bin/python3 cases/impact_size.py --bin build/bin --out results/impact_size
+"""
+import argparse
+import concurrent.futures as cf
+import math
+import os
+import sys
+import time
+
+sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
+import dense  # noqa: E402  (its run(), write_csv() and matplotlib set-up)
+
+plt = dense.plt
+
+
+def fit_exponent(pts):
+    """Least-squares slope of log d against log H."""
+    xs = [math.log(H) for H, _ in pts]
+    ys = [math.log(d) for _, d in pts]
+    mx, my = sum(xs) / len(xs), sum(ys) / len(ys)
+    return sum((x - mx) * (y - my) for x, y in zip(xs, ys)) / sum((x - mx) ** 2 for x in xs)
+
+
+def main(argv=None):
+    ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    ap.add_argument("--bin", default="build/bin")
+    ap.add_argument("--out", default="results/impact_size")
+    ap.add_argument("--model", default="viscoelastic", choices=dense.MODELS)
+    ap.add_argument("--heights", type=float, nargs="+", default=dense.HEIGHTS)
+    ap.add_argument("--diameter", type=float, default=0.004)
+    ap.add_argument("--t-c", type=float, default=dense.IMPACT_T_C)
+    ap.add_argument("--replicates", type=int, nargs="+", default=[1, 2, 3], help="n x n tilings of the shallow bed")
+    ap.add_argument("--other-t-c", type=float, nargs="*", default=[1e-4, 1.25e-5],
+                    help="the shallow bed and its impacts at these contact durations too")
+    ap.add_argument("--jobs", type=int, default=os.cpu_count() or 2)
+    ap.add_argument("--reuse", action="store_true", help="keep runs already done in OUT/runs (their summary)")
+    a = ap.parse_args(argv)
+    dense.REUSE = a.reuse
+    t0 = time.time()
+    runs = os.path.join(a.out, "runs")
+    os.makedirs(runs, exist_ok=True)
+    exe = lambda case: os.path.join(a.bin, f"{case}-{a.model}")  # noqa: E731
+    for case in ("deposition", "impact"):
+        if not os.access(exe(case), os.X_OK):
+            sys.exit(f"error: {exe(case)} not found; build first (see README)")
+    os.environ["OMP_NUM_THREADS"] = "1"
+
+    # Beds: the reproduction's, one twice as deep, and the reproduction's at other contact
+    # durations (each deposited at the t_c of its impacts: a bed made stiffer after settling is
+    # not at rest). All with the viscoelastic model, as cases/dense.py does.
+    tc = a.t_c
+    beds = {"shallow": (6000, tc), "deep": (12000, tc)}
+    beds.update({f"shallow_tc{t:g}": (6000, t) for t in a.other_t_c})
+    with cf.ThreadPoolExecutor(max_workers=a.jobs) as pool:
+        jobs = {k: pool.submit(dense.run, os.path.join(a.bin, "deposition-viscoelastic"),
+                               ["--grains", str(n), "--width", "0.016", "--max-time", "1", "--t-c", str(t)],
+                               os.path.join(runs, f"bed_{k}")) for k, (n, t) in beds.items()}
+        bed = {k: j.result() for k, j in jobs.items()}
+    for k, (s, err) in bed.items():
+        if s is None:
+            sys.exit(f"error: the {k} bed did not deposit: {err}")
+
+    # (label, bed, n x n tiling, t_c)
+    cases = [(f"shallow x{n}", "shallow", n, tc) for n in a.replicates] + [("deep x1", "deep", 1, tc)]
+    cases += [(f"shallow x1, t_c {t:g} s", f"shallow_tc{t:g}", 1, t) for t in a.other_t_c]
+    imp = {}
+    with cf.ThreadPoolExecutor(max_workers=a.jobs) as pool:
+        jobs = {}
+        # The costliest first, so that the workers finish together.
+        for label, b, n, t in sorted(cases, key=lambda c: -beds[c[1]][0] * c[2] ** 2 / c[3]):
+            for h in a.heights:
+                args = ["--bed", os.path.join(runs, f"bed_{b}", "bed.data"), "--replicate", str(n), "--diameter",
+                        str(a.diameter), "--drop-height", str(h), "--max-time", "0.1", "--t-c", str(t)]
+                jobs[(label, h)] = pool.submit(dense.run, exe("impact"), args,
+                                               os.path.join(runs, f"impact_{b}_x{n}_h{h:g}"))
+        for k, j in jobs.items():
+            imp[k] = j.result()
+
+    rows, fits = [], {}
+    fig, ax = plt.subplots(figsize=(7, 4.8))
+    for label, b, n, t in cases:
+        s_bed = bed[b][0]
+        pts = []
+        for h in a.heights:
+            s, err = imp[(label, h)]
+            if s is None:
+                rows.append([label, h, "error", err])
+                continue
+            rows.append([label, s["grains"], 0.016 * n, s_bed["surface"], t, h, s["impact_speed"], s["final_depth"],
+                         s["total_drop"], s["stopping_time"],
+                         s["dissipated"] / (s["impact_energy"] + s["potential_lost"]), s["max_overlap_over_radius"],
+                         s["wall_seconds"]])
+            pts.append((s["total_drop"], s["final_depth"]))
+        # Over every height, and over the lowest two alone (a run at t_c = 0.1 ms stops at 20 cm:
+        # the deepest overlap passes the simulator's bound), so that every bed has a comparable figure.
+        low = pts[:2] if len(pts) >= 2 and all(imp[(label, h)][0] is not None for h in a.heights[:2]) else []
+        fits[label] = (fit_exponent(pts) if len(pts) == len(a.heights) else None,
+                       fit_exponent(low) if low else None)
+        if len(pts) >= 2:
+            ax.loglog([p[0] for p in pts], [1e3 * p[1] for p in pts], "o-",
+                      label=f"{label}: {0.016 * n * 1e3:g} mm sides, {1e3 * s_bed['surface']:.1f} mm deep, "
+                            f"t_c {t:g} s" + (f": H^{fits[label][0]:.3f}" if fits[label][0] else ""))
+    ok = [r for r in rows if r[2] != "error"]  # an error row: [label, h, "error", message]
+    if ok:
+        Hs = [min(r[8] for r in ok), max(r[8] for r in ok)]
+        d0 = min(r[7] for r in ok)
+        ax.loglog(Hs, [1e3 * d0 * (H / Hs[0]) ** (1 / 3) for H in Hs], "k:", lw=1, label="H^(1/3)")
+    ax.set_xlabel("total drop H = h + d (m)")
+    ax.set_ylabel("final depth d (mm)")
+    ax.set_title(f"{1e3 * a.diameter:g} mm steel sphere, {dense.LABEL[a.model]} model: the bed's size")
+    ax.legend(fontsize=7)
+    fig.tight_layout()
+    fig.savefig(os.path.join(a.out, "impact_size.png"), dpi=120)
+    plt.close(fig)
+    dense.write_csv(os.path.join(a.out, "impact_size.csv"),
+                    ["bed", "grains", "side", "surface", "t_c", "drop_height", "impact_speed", "final_depth", "total_drop",
+                     "stopping_time", "dissipated_over_energy_brought", "max_overlap_over_radius", "wall_seconds"],
+                    rows)
+    rep = ["## The impact's depth law and the bed's size", "",
+           f"`cases/impact_size.py`: `impact-{a.model} --diameter {a.diameter} --t-c {a.t_c:g}` at drop heights "
+           f"{', '.join(f'{h:g}' for h in a.heights)} m on the reproduction's bed (`deposition-viscoelastic --grains "
+           f"6000 --width 0.016 --t-c {a.t_c:g}`), that bed tiled n x n sideways (`--replicate n`), and a bed twice "
+           "as deep (12000 grains). Exponent: least squares of log d against log H.", "",
+           "![size](impact_size.png)", "",
+           "| bed | grains | side (mm) | depth of the bed (mm) | t_c (s) | h (m) | final depth (mm) | H (m) | "
+           "stopping time (ms) | dissipated / brought | deepest overlap / R | wall time (s) |",
+           "|---|---|---|---|---|---|---|---|---|---|---|---|"]
+    for r in rows:
+        if r[2] == "error":
+            rep.append(f"| {r[0]} | | | | | {r[1]:g} | error: {r[3]} | | | | | |")
+            continue
+        st = f"{1e3 * r[9]:.1f}" if r[9] is not None else "not stopped"
+        rep.append(f"| {r[0]} | {r[1]} | {1e3 * r[2]:g} | {1e3 * r[3]:.1f} | {r[4]:g} | {r[5]:g} | {1e3 * r[7]:.2f} | "
+                   f"{r[8]:.4f} | {st} | {r[10]:.3f} | {r[11]:.3f} | {r[12]:.0f} |")
+    fmt = lambda v: "" if v is None else f"{v:.3f}"  # noqa: E731
+    lo = " - ".join(f"{h:g}" for h in a.heights[:2])
+    rep += ["", f"| bed | exponent of d against H, every height | over h = {lo} m |", "|---|---|---|"]
+    rep += [f"| {k} | {fmt(v[0])} | {fmt(v[1])} |" for k, v in fits.items()]
+    rep.append("")
+    with open(os.path.join(a.out, "report.md"), "w") as f:
+        f.write("\n".join(rep))
+    print("\n".join(f"{k}: d ~ H^{fmt(v[0])} (every height), H^{fmt(v[1])} (lowest two)" for k, v in fits.items()))
+    print(f"wrote {a.out}/report.md, impact_size.png, impact_size.csv ({len(imp)} impacts, {time.time() - t0:.0f} s)")
+
+
+if __name__ == "__main__":
+    main()
