@@ -446,8 +446,8 @@ BOOST_AUTO_TEST_CASE_TEMPLATE(bitwise_same_for_one_and_two_threads, Model, Model
 
 // The energy ledger's booking (book_kick) runs over the threads by rows: the same bits on one
 // and two threads, and the balance KE(t) - KE(0) = gravity work - contact work closes on two
-// (a row skipped or booked twice at a block boundary would leave about one contact's work,
-// 1e-4 of the total here, unbalanced).
+// (a row skipped or booked twice at a block boundary leaves its contacts' work unbalanced: one
+// row planted out, 5e-4 of the largest term here).
 BOOST_AUTO_TEST_CASE(ledger_bitwise_same_for_one_and_two_threads) {
   struct Books {
     double contact, gravity, ke0, ke;
@@ -471,7 +471,8 @@ BOOST_AUTO_TEST_CASE(ledger_bitwise_same_for_one_and_two_threads) {
   for (std::size_t k = 0; k < one.state.size(); ++k) differ += one.state[k] != two.state[k];
   BOOST_CHECK_EQUAL(differ, 0u);
   BOOST_REQUIRE_GT(std::abs(two.contact), 1e-3 * two.ke0);  // the contacts did work
-  // Round-off: ~1e5 contact-kicks, each exact to a few ulps of its own work.
+  // Round-off: about a million contact-kicks or more (9000 grains, 150 steps, 2 kicks a step),
+  // each booked to a few ulps of its own work; their sum's error stays far below 1e-10 of it.
   const double scale = std::max({two.ke0, std::abs(two.contact), std::abs(two.gravity)});
   BOOST_CHECK_LT(std::abs(two.ke - two.ke0 - (two.gravity - two.contact)), 1e-10 * scale);
 }
