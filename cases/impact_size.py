@@ -4,7 +4,7 @@
 H^0.25 - 0.26 with the total drop H, where experiments on wide, deep beds give H^(1/3) (Uehara et
 al., PRL 90, 194301, 2003). A 4 mm projectile meets its own periodic images 16 mm away and stops
 3 diameters above the floor; experiments find that side walls about a diameter away reduce the
-depth (Seguin, Bertho, Gondret, PRE 78, 010301, 2008) and a near bottom deepens it at low drop
+depth (Seguin, Bertho, Gondret 2008, arXiv:0805.4189) and a near bottom deepens it at low drop
 heights (Nelson et al., PRL 101, 068001, 2008). This script runs one model's impacts at the
 same drop heights on
 
@@ -12,6 +12,7 @@ same drop heights on
   - the same bed tiled 2 x 2 and 3 x 3 sideways (impact --replicate: 32 and 48 mm sides, the
     same grains and depth, so only the distance to the periodic images changes);
   - a bed twice as deep (12000 grains, 16 mm sides), deposited the same way;
+  - the reproduction's bed deposited and hit at other contact durations (--other-t-c);
 
 and fits the exponent of final depth against H on each. Not part of the reproduction (about 80
 minutes on two cores; docs/dense/size has its last report).
@@ -54,6 +55,7 @@ def main(argv=None):
     ap.add_argument("--reuse", action="store_true", help="keep runs already done in OUT/runs (their summary)")
     a = ap.parse_args(argv)
     dense.REUSE = a.reuse
+    a.heights = sorted(a.heights)  # the fit over "the lowest two" takes the first two
     t0 = time.time()
     runs = os.path.join(a.out, "runs")
     os.makedirs(runs, exist_ok=True)
