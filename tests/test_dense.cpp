@@ -413,16 +413,22 @@ std::vector<Vec3> positions_and_spins(const Sim& sim) {
 
 // Bitwise the same on one and two threads, with the grid, periodic images, walls and
 // re-sorting (the loops' blocks change with the thread count; no sum crosses a block).
+// at_start(sim) sees the filled scene before its first step.
+template <class Sim, class AtStart>
+void run_threaded_scene(Sim& sim, AtStart&& at_start) {
+  fill(sim, 9000, 4, 11);  // over the threading thresholds (8192 slots, 8192 grains)
+  sim.skin = 0.5e-3;
+  sim.resort_every = 3;
+  at_start(sim);
+  for (int k = 0; k < 150; ++k) sim.step();
+  BOOST_REQUIRE_GT(sim.pair_slots(), 8192u);
+  BOOST_REQUIRE_GT(sim.particles.size(), 8192u);
+}
 template <class Model, template <class> class Scene = Periodic>
 std::vector<Vec3> threaded_run_uncached(int threads) {
   omp_set_num_threads(threads);
   Simulator<Model, Scene<CellGrid>> sim(Model::Params::calibrate(spec()), 1e-6);
-  fill(sim, 9000, 4, 11);  // over the threading thresholds (8192 slots, 8192 grains)
-  sim.skin = 0.5e-3;
-  sim.resort_every = 3;
-  for (int k = 0; k < 150; ++k) sim.step();
-  BOOST_REQUIRE_GT(sim.pair_slots(), 8192u);
-  BOOST_REQUIRE_GT(sim.particles.size(), 8192u);
+  run_threaded_scene(sim, [](const auto&) {});
   return positions_and_spins(sim);
 }
 
@@ -456,12 +462,8 @@ BOOST_AUTO_TEST_CASE(ledger_bitwise_same_for_one_and_two_threads) {
   auto run = [](int threads) {
     omp_set_num_threads(threads);
     Simulator<Viscoelastic, Booked<CellGrid>> sim(Viscoelastic::Params::calibrate(spec()), 1e-6);
-    fill(sim, 9000, 4, 11);
-    sim.skin = 0.5e-3;
-    sim.resort_every = 3;
-    const double ke0 = sim.kinetic_energy();
-    for (int k = 0; k < 150; ++k) sim.step();
-    BOOST_REQUIRE_GT(sim.particles.size(), 8192u);  // over the threading threshold
+    double ke0 = 0;
+    run_threaded_scene(sim, [&](const auto& s) { ke0 = s.kinetic_energy(); });
     return Books{sim.contact_work(), sim.gravity_work(), ke0, sim.kinetic_energy(), positions_and_spins(sim)};
   };
   const Books one = run(1), two = run(2);
