@@ -96,7 +96,9 @@ def main(argv=None):
         for k, j in jobs.items():
             imp[k] = j.result()
 
-    rows, fits = [], {}
+    COLUMNS = ["bed", "grains", "side", "surface", "t_c", "drop_height", "impact_speed", "final_depth", "total_drop",
+               "stopping_time", "dissipated_over_energy_brought", "max_overlap_over_radius", "wall_seconds"]
+    rows, fits = [], {}  # a dict per impact, keyed by COLUMNS, or {bed, drop_height, error}
     fig, ax = plt.subplots(figsize=(7, 4.8))
     for label, b, n, t in cases:
         s_bed = bed[b][0]
@@ -104,26 +106,27 @@ def main(argv=None):
         for h in a.heights:
             s, err = imp[(label, h)]
             if s is None:
-                rows.append([label, h, "error", err])
+                rows.append(dict(bed=label, drop_height=h, error=err))
                 continue
-            rows.append([label, s["grains"], 0.016 * n, s_bed["surface"], t, h, s["impact_speed"], s["final_depth"],
-                         s["total_drop"], s["stopping_time"],
-                         s["dissipated"] / (s["impact_energy"] + s["potential_lost"]), s["max_overlap_over_radius"],
-                         s["wall_seconds"]])
+            rows.append(dict(bed=label, grains=s["grains"], side=0.016 * n, surface=s_bed["surface"], t_c=t,
+                             drop_height=h, impact_speed=s["impact_speed"], final_depth=s["final_depth"],
+                             total_drop=s["total_drop"], stopping_time=s["stopping_time"],
+                             dissipated_over_energy_brought=s["dissipated"] / (s["impact_energy"] + s["potential_lost"]),
+                             max_overlap_over_radius=s["max_overlap_over_radius"], wall_seconds=s["wall_seconds"]))
             pts.append((s["total_drop"], s["final_depth"]))
         # Over every height, and over the lowest two alone (a run at t_c = 0.1 ms stops at 20 cm:
         # the deepest overlap passes the simulator's bound), so that every bed has a comparable figure.
-        low = pts[:2] if len(pts) >= 2 and all(imp[(label, h)][0] is not None for h in a.heights[:2]) else []
+        low_ran = all(imp[(label, h)][0] is not None for h in a.heights[:2])
         fits[label] = (fit_exponent(pts) if len(pts) == len(a.heights) else None,
-                       fit_exponent(low) if low else None)
+                       fit_exponent(pts[:2]) if low_ran else None)
         if len(pts) >= 2:
             ax.loglog([p[0] for p in pts], [1e3 * p[1] for p in pts], "o-",
                       label=f"{label}: {0.016 * n * 1e3:g} mm sides, {1e3 * s_bed['surface']:.1f} mm deep, "
                             f"t_c {t:g} s" + (f": H^{fits[label][0]:.3f}" if fits[label][0] else ""))
-    ok = [r for r in rows if r[2] != "error"]  # an error row: [label, h, "error", message]
+    ok = [r for r in rows if "error" not in r]
     if ok:
-        Hs = [min(r[8] for r in ok), max(r[8] for r in ok)]
-        d0 = min(r[7] for r in ok)
+        Hs = [min(r["total_drop"] for r in ok), max(r["total_drop"] for r in ok)]
+        d0 = min(r["final_depth"] for r in ok)
         ax.loglog(Hs, [1e3 * d0 * (H / Hs[0]) ** (1 / 3) for H in Hs], "k:", lw=1, label="H^(1/3)")
     ax.set_xlabel("total drop H = h + d (m)")
     ax.set_ylabel("final depth d (mm)")
@@ -132,10 +135,9 @@ def main(argv=None):
     fig.tight_layout()
     fig.savefig(os.path.join(a.out, "impact_size.png"), dpi=120)
     plt.close(fig)
-    dense.write_csv(os.path.join(a.out, "impact_size.csv"),
-                    ["bed", "grains", "side", "surface", "t_c", "drop_height", "impact_speed", "final_depth", "total_drop",
-                     "stopping_time", "dissipated_over_energy_brought", "max_overlap_over_radius", "wall_seconds"],
-                    rows)
+    dense.write_csv(os.path.join(a.out, "impact_size.csv"), COLUMNS,
+                    [[r["bed"], r["drop_height"], "error", r["error"]] if "error" in r else [r[c] for c in COLUMNS]
+                     for r in rows])
     rep = ["## The impact's depth law and the bed's size", "",
            f"`cases/impact_size.py`: `impact-{a.model} --diameter {a.diameter} --t-c {a.t_c:g}` at drop heights "
            f"{', '.join(f'{h:g}' for h in a.heights)} m on the reproduction's bed (`deposition-viscoelastic --grains "
@@ -146,12 +148,14 @@ def main(argv=None):
            "stopping time (ms) | dissipated / brought | deepest overlap / R | wall time (s) |",
            "|---|---|---|---|---|---|---|---|---|---|---|---|"]
     for r in rows:
-        if r[2] == "error":
-            rep.append(f"| {r[0]} | | | | | {r[1]:g} | error: {r[3]} | | | | | |")
+        if "error" in r:
+            rep.append(f"| {r['bed']} | | | | | {r['drop_height']:g} | error: {r['error']} | | | | | |")
             continue
-        st = f"{1e3 * r[9]:.1f}" if r[9] is not None else "not stopped"
-        rep.append(f"| {r[0]} | {r[1]} | {1e3 * r[2]:g} | {1e3 * r[3]:.1f} | {r[4]:g} | {r[5]:g} | {1e3 * r[7]:.2f} | "
-                   f"{r[8]:.4f} | {st} | {r[10]:.3f} | {r[11]:.3f} | {r[12]:.0f} |")
+        st = f"{1e3 * r['stopping_time']:.1f}" if r["stopping_time"] is not None else "not stopped"
+        rep.append(f"| {r['bed']} | {r['grains']} | {1e3 * r['side']:g} | {1e3 * r['surface']:.1f} | {r['t_c']:g} | "
+                   f"{r['drop_height']:g} | {1e3 * r['final_depth']:.2f} | {r['total_drop']:.4f} | {st} | "
+                   f"{r['dissipated_over_energy_brought']:.3f} | {r['max_overlap_over_radius']:.3f} | "
+                   f"{r['wall_seconds']:.0f} |")
     fmt = lambda v: "" if v is None else f"{v:.3f}"  # noqa: E731
     lo = " - ".join(f"{h:g}" for h in a.heights[:2])
     rep += ["", f"| bed | exponent of d against H, every height | over h = {lo} m |", "|---|---|---|"]
