@@ -20,7 +20,7 @@ struct Particles {
   std::vector<double> inv_m, inv_I;  // 1/m, 1/I: the kicks multiply
   std::vector<std::uint32_t> id;
   // Filled by the simulator when a scene or a model asks for them.
-  std::vector<Vec3> v_old, w_old;    // velocity before the last half kick (energy ledger)
+  std::vector<Vec3> v_mean, w_mean;  // mean velocity over the last kick (energy ledger)
   std::vector<Vec3> v_rate, w_rate;  // velocity estimate at the time forces are evaluated
   std::vector<Vec3> x_build;         // positions at the last neighbour-list build
 
@@ -52,7 +52,7 @@ struct Particles {
       a.swap(b);
     };
     apply(x); apply(v); apply(w); apply(f); apply(t); apply(R); apply(m); apply(I);
-    apply(inv_m); apply(inv_I); apply(id); apply(v_old); apply(w_old); apply(v_rate);
+    apply(inv_m); apply(inv_I); apply(id); apply(v_mean); apply(w_mean); apply(v_rate);
     apply(w_rate); apply(x_build);
   }
 };

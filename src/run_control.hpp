@@ -66,6 +66,37 @@ template <class T>
 concept plain = (std::is_trivially_copy_constructible_v<T> && std::is_trivially_destructible_v<T>) || std::is_same_v<T, Vec3>;
 }  // namespace detail
 
+// A restart continues the same run: each option of the resolved configuration `now` but the
+// run-control ones must have the file's value (`stored`, the configuration the file was written
+// with). An option the file does not name is newer than the file; left at its default (which is
+// what the build that wrote it did) it passes, so that a checkpoint outlives the option's
+// arrival. Throws the first mismatch.
+template <class Defaulted>
+void restart_mismatch(const std::string& stored, const std::string& now_text, Defaulted&& defaulted) {
+  auto lines = [](const std::string& text) {
+    std::vector<std::pair<std::string, std::string>> kv;
+    std::istringstream in(text);
+    for (std::string l; std::getline(in, l);) {
+      const auto eq = l.find(" = ");
+      if (l.empty() || l[0] == '#' || eq == std::string::npos) continue;
+      kv.emplace_back(l.substr(0, eq), l.substr(eq + 3));
+    }
+    return kv;
+  };
+  const auto old = lines(stored), now = lines(now_text);
+  for (const auto& entry : now) {
+    const std::string& k = entry.first;  // not a structured binding: clang cannot capture one under OpenMP
+    const std::string& v = entry.second;
+    if (run_control_key(k)) continue;
+    auto it = std::find_if(old.begin(), old.end(), [&](const auto& p) { return p.first == k; });
+    if (it == old.end() && defaulted(k)) continue;
+    const std::string was = it == old.end() ? std::string("(not set)") : it->second;
+    if (was != v)
+      throw ParameterError("--" + k + " = " + v + " differs from the restart file's: allowed " + was +
+                           " (a restart continues the same run; only run-control options may change)");
+  }
+}
+
 class Control {
  public:
   Control(std::string case_name, std::string model, Limits limits)
@@ -117,29 +148,8 @@ class Control {
     }
     out_ = vm_.count("out") ? vm_["out"].as<std::string>() : std::string(".");
     resolved_ = resolved_config(d, vm_);
-    if (!restart_.empty()) {  // the physics must be the file's: only run control may change
-      auto lines = [](const std::string& text) {
-        std::vector<std::pair<std::string, std::string>> kv;
-        std::istringstream in(text);
-        for (std::string l; std::getline(in, l);) {
-          const auto eq = l.find(" = ");
-          if (l.empty() || l[0] == '#' || eq == std::string::npos) continue;
-          kv.emplace_back(l.substr(0, eq), l.substr(eq + 3));
-        }
-        return kv;
-      };
-      const auto old = lines(stored), now = lines(resolved_);
-      for (const auto& entry : now) {
-        const std::string& k = entry.first;  // not a structured binding: clang cannot capture one under OpenMP
-        const std::string& v = entry.second;
-        if (run_control_key(k)) continue;
-        auto it = std::find_if(old.begin(), old.end(), [&](const auto& p) { return p.first == k; });
-        const std::string was = it == old.end() ? std::string("(not set)") : it->second;
-        if (was != v)
-          throw ParameterError("--" + k + " = " + v + " differs from the restart file's: allowed " + was +
-                               " (a restart continues the same run; only run-control options may change)");
-      }
-    }
+    if (!restart_.empty())  // the physics must be the file's: only run control may change
+      restart_mismatch(stored, resolved_, [&](const std::string& k) { return vm_.count(k) && vm_[k].defaulted(); });
     return true;
   }
   const po::variables_map& options() const { return vm_; }
@@ -388,6 +398,10 @@ class Control {
     const std::string what = "--restart = " + restart_;
     restart::Reader r(restart_, what);
     const long step = std::stol(r.attribute("step"));
+    // Else the run would take a step past its limit and save that as the limit's checkpoint.
+    if (step >= max_steps_)
+      throw ParameterError("--max-steps = " + std::to_string(max_steps_) + " is out of range: allowed more than the " +
+                           std::to_string(step) + " steps the restart file has run");
     // A checkpoint written at the step the run ended: the run is complete.
     const auto prov = std::filesystem::path(out_) / "provenance.json";
     if (std::filesystem::exists(prov)) {

@@ -439,7 +439,7 @@ class Simulator {
     ar("particles/f", p.f); ar("particles/t", p.t);
     ar("particles/R", p.R); ar("particles/m", p.m); ar("particles/I", p.I);
     ar("particles/inv_m", p.inv_m); ar("particles/inv_I", p.inv_I); ar("particles/id", p.id);
-    ar("particles/v_old", p.v_old); ar("particles/w_old", p.w_old);
+    ar("particles/v_old", p.v_mean); ar("particles/w_old", p.w_mean);  // the keys of older files
     ar("particles/v_rate", p.v_rate); ar("particles/w_rate", p.w_rate);
     ar("particles/x_build", p.x_build);
     ar("walls", walls);
@@ -477,7 +477,7 @@ class Simulator {
     for (const auto* a : {&p.R, &p.m, &p.I, &p.inv_m, &p.inv_I})
       if (a->size() != n) bad("grain arrays of different lengths");
     if (p.id.size() != n) bad("grain ids");
-    for (const auto* a : {&p.v_old, &p.w_old, &p.v_rate, &p.w_rate})
+    for (const auto* a : {&p.v_mean, &p.w_mean, &p.v_rate, &p.w_rate})
       if (!a->empty() && a->size() != n) bad("grain arrays of different lengths");
     std::vector<char> seen(n, 0);
     for (std::uint32_t i : p.id) { if (i >= n || seen[i]) bad("grain ids"); seen[i] = 1; }
@@ -528,10 +528,15 @@ class Simulator {
   // v_after)/2, and F is a sum over contacts, so each contact's share h f.v_c is exact.
   void kick(double h) {
     Particles& p = particles;
-    if constexpr (ledger) { p.v_old = p.v; if constexpr (rotation) p.w_old = p.w; }
     for_each_index(static_cast<long>(p.size()), parallel_grains, [&](long k) {
-      p.v[k] = mul_add(h * p.inv_m[k], p.f[k], p.v[k]);
-      if constexpr (rotation) p.w[k] = mul_add(h * p.inv_I[k], p.t[k], p.w[k]);
+      const Vec3 v0 = p.v[k];
+      p.v[k] = mul_add(h * p.inv_m[k], p.f[k], v0);
+      if constexpr (ledger) p.v_mean[k] = 0.5 * (p.v[k] + v0);  // what book_kick reads
+      if constexpr (rotation) {
+        const Vec3 w0 = p.w[k];
+        p.w[k] = mul_add(h * p.inv_I[k], p.t[k], w0);
+        if constexpr (ledger) p.w_mean[k] = 0.5 * (p.w[k] + w0);
+      }
     });
     if constexpr (ledger) book_kick(h);
   }
@@ -716,7 +721,7 @@ class Simulator {
   void prepare() {
     Particles& p = particles;
     const std::size_t n = p.size();
-    if constexpr (ledger) { p.v_old.resize(n); p.w_old.resize(n); }
+    if constexpr (ledger) { p.v_mean.resize(n); p.w_mean.resize(n); }
     if constexpr (needs_rate) { p.v_rate = p.v; p.w_rate = p.w; }
     if (skin < 0) {
       double mean = 0;
@@ -1417,22 +1422,50 @@ class Simulator {
     });
   }
 
-  // Work on each contact over one kick of length h: -h f . (v_c before + v_c after)/2, the
-  // contact's exact share of the kinetic energy change (see kick()). Over the threads by rows:
-  // a slot's work is its own row's alone, so the bits do not depend on the thread count.
+  // Work on each contact over one kick of length h: -h f . v_c(mean velocities), the
+  // contact's exact share of the kinetic energy change (see kick(), which leaves the means in
+  // v_mean, w_mean). Over the threads by rows: a slot's work is its own row's alone, so the
+  // bits do not depend on the thread count. Only the near list's slots can be in contact
+  // (build_near keeps every contact), so the pairs go through it while it stands (after a
+  // restart it is made at the next force evaluation: then every slot); the partners' means
+  // are prefetched as in the slot loop, since this pass waits on them (a third of a
+  // one-thread impact step when it read both velocities of every slot, unprefetched).
   void book_kick(double h) {
     const Particles& p = particles;
-    auto mean_v = [&](std::size_t k) -> Vec3 { return 0.5 * (p.v[k] + p.v_old[k]); };
+    const Vec3 *const vm = p.v_mean.data(), *const wm = p.w_mean.data();
+    const double* const R = p.R.data();
     auto mean_w = [&](std::size_t k) -> Vec3 {
-      if constexpr (rotation) return 0.5 * (p.w[k] + p.w_old[k]); else return Vec3::Zero();
+      if constexpr (rotation) return wm[k]; else return Vec3::Zero();
     };
-    for_each_index(static_cast<long>(pairs_.grains()), parallel_grains, [&](long i) {
-      for (std::uint32_t e = pairs_.rows.row[i]; e < pairs_.rows.row[i + 1]; ++e) {
-        SlotState& c = pairs_.rec[e];
-        if (!pairs_.on[e]) continue;
-        const std::uint32_t j = pairs_.rows.other[e];
-        const Vec3 vc = contact_velocity(c.u, mean_v(i), mean_v(j), mean_w(i), mean_w(j), p.R[i], p.R[j]);
-        c.work -= h * pairs_.out[e].f.dot(vc);
+    const std::uint32_t* const other = pairs_.rows.other.data();
+    const std::uint32_t* const row = pairs_.rows.row.data();
+    SlotState* const rec = pairs_.rec.data();
+    const Exchange* const out = pairs_.out.data();
+    const std::uint8_t* const on = pairs_.on.data();
+    const bool near = near_ok_ && near_start_.size() == pairs_.grains() + 1;
+    const std::uint32_t* const visit = near_slot_.data();
+    const std::uint32_t* const start = near ? near_start_.data() : row;
+    const std::uint32_t n_visit = near ? static_cast<std::uint32_t>(near_slot_.size())
+                                       : static_cast<std::uint32_t>(pairs_.slots());
+    for_each_index(static_cast<long>(pairs_.grains()), parallel_grains, [=](long i) DEM_INLINED {
+      const Vec3 vi = vm[i], wi = mean_w(i);
+      const double Ri = R[i];
+      for (std::uint32_t k = start[i]; k < start[i + 1]; ++k) {
+        const std::uint32_t e = near ? visit[k] : k;
+        if (k + prefetch_ahead < n_visit) {
+          const std::uint32_t ea = near ? visit[k + prefetch_ahead] : k + prefetch_ahead;
+          const std::uint32_t q = other[ea];
+          __builtin_prefetch(vm + q);
+          if constexpr (rotation) __builtin_prefetch(wm + q);
+          __builtin_prefetch(&rec[ea].work, 1);
+          __builtin_prefetch(&rec[ea].u);
+          __builtin_prefetch(out + ea);
+        }
+        if (!on[e]) continue;
+        SlotState& c = rec[e];
+        const std::uint32_t j = other[e];
+        const Vec3 vc = contact_velocity(c.u, vi, vm[j], wi, mean_w(j), Ri, R[j]);
+        c.work -= h * out[e].f.dot(vc);
       }
     });
     if constexpr (Scene::walls)
@@ -1440,13 +1473,13 @@ class Simulator {
         for (std::uint32_t e = walls_.rows.row[i]; e < walls_.rows.row[i + 1]; ++e) {
           SlotState& c = walls_.rec[e];
           if (!walls_.on[e]) continue;
-          const Vec3 vc = contact_velocity(c.u, Vec3::Zero(), mean_v(i), Vec3::Zero(), mean_w(i), 0.0, p.R[i]);
+          const Vec3 vc = contact_velocity(c.u, Vec3::Zero(), vm[i], Vec3::Zero(), mean_w(i), 0.0, R[i]);
           c.work -= h * walls_.out[e].f.dot(vc);
         }
       });
     if constexpr (Scene::gravity)
       for (std::size_t k = 0; k < p.size(); ++k)
-        gravity_work_ += h * p.m[k] * gravity.dot(mean_v(k));
+        gravity_work_ += h * p.m[k] * gravity.dot(vm[k]);
   }
 
   static std::size_t count_active(const Table& T) {

@@ -11,6 +11,7 @@
 #include "../cases/column/column.hpp"
 #include "../models/pournin.hpp"
 #include "../src/restart.hpp"
+#include "../src/run_control.hpp"
 #include "robust_util.hpp"
 
 using namespace robust_test;
@@ -284,6 +285,29 @@ BOOST_AUTO_TEST_CASE(impact_restart_is_bitwise) {
   expect_refusal("impact-walton", {"--restart", "bead/checkpoint.h5"}, t.path, "was written by the scene bead_on_plane (bead_on_plane-pournin)", keep);
   expect_refusal("impact-walton", {"--restart", ck.string(), "--drop-height", "0.02"}, t.path,
                  "--drop-height = 0.02 differs from the restart file's: allowed 0.01", keep);
+  // A limit the file has already reached (it used to take one step more and save that).
+  expect_refusal("impact-walton", {"--restart", ck.string(), "--max-steps", "650"}, t.path,
+                 "--max-steps = 650 is out of range: allowed more than the 650 steps the restart file has run", keep);
+}
+
+// A checkpoint outlives the arrival of a new option (the impact's --aim-x, 25 December): an
+// option its file does not name passes at its default, which is what the build that wrote it
+// did; set to anything, or any named option changed, it is refused with the option's name.
+BOOST_AUTO_TEST_CASE(restart_accepts_options_newer_than_its_file_at_their_default) {
+  const std::string file = "drop-height = 0.01\ne-n = 0.9\nmax-steps = 100\n";
+  const std::string now = "drop-height = 0.01\ne-n = 0.9\naim-x = 0\nmax-steps = 200\n";
+  auto message = [&](const std::string& now_text, bool aim_defaulted) -> std::string {
+    try {
+      dem::cli::restart_mismatch(file, now_text, [&](const std::string& k) { return k == "aim-x" && aim_defaulted; });
+    } catch (const dem::ParameterError& e) {
+      return e.what();
+    }
+    return "";
+  };
+  BOOST_CHECK_EQUAL(message(now, true), "");  // max-steps is run control: it may change
+  BOOST_CHECK_EQUAL(message(now, false), "--aim-x = 0 differs from the restart file's: allowed (not set) "
+                                         "(a restart continues the same run; only run-control options may change)");
+  BOOST_CHECK(message("drop-height = 0.02\ne-n = 0.9\naim-x = 0\n", true).starts_with("--drop-height = 0.02 differs"));
 }
 
 // The relax (the bed alone, before the projectile) is watched like the rest of the run: grains
@@ -428,13 +452,15 @@ BOOST_AUTO_TEST_CASE(restart_file_refusals) {
   expect_refusal("column-pournin", restart("nothing.h5"), d, "cannot be read", keep);
   expect_refusal("column-pournin", {"--restart", "part/checkpoint.h5", "--e-n", "0.8"}, d,
                  "--e-n = 0.80000000000000004 differs from the restart file's: allowed 0.90000000000000002", keep);
-  // Right checksum, wrong content: caught before any loop indexes with it.
+  // Right checksum, wrong content: caught before any loop indexes with it (a limit beyond the
+  // file's 700 steps, which would be refused first).
+  auto resume = [&](const std::string& file) { return std::vector<std::string>{"--restart", file, "--max-steps", "100000"}; };
   variant("partner.h5", good);
   poke<std::uint32_t>(d / "partner.h5", "pairs/other", 0, 12345u, H5T_NATIVE_UINT32);
-  expect_refusal("column-pournin", restart("partner.h5"), d, "inconsistent state: contact partners", keep);
+  expect_refusal("column-pournin", resume("partner.h5"), d, "inconsistent state: contact partners", keep);
   variant("ids.h5", good);
   poke<std::uint32_t>(d / "ids.h5", "particles/id", 3, 2u, H5T_NATIVE_UINT32);
-  expect_refusal("column-pournin", restart("ids.h5"), d, "inconsistent state: grain ids", keep);
+  expect_refusal("column-pournin", resume("ids.h5"), d, "inconsistent state: grain ids", keep);
   // A checkpoint written at the very step a run ended: that run is complete.
   BOOST_TEST_REQUIRE(run("collision-walton", {"--out", "done", "--checkpoint-every", "1"}, d).status == 0);
   expect_refusal("collision-walton", restart("done/checkpoint.h5"), d, "where the run ended", d / "done");

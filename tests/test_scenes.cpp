@@ -158,6 +158,50 @@ void accounts_start_at_the_impact() {
 BOOST_AUTO_TEST_CASE(accounts_start_at_the_impact_viscoelastic) { accounts_start_at_the_impact<Viscoelastic>(); }
 BOOST_AUTO_TEST_CASE(accounts_start_at_the_impact_pournin) { accounts_start_at_the_impact<Pournin>(); }
 
+// --aim-x, --aim-y: the projectile falls onto the middle of the box moved by the aim (the bed is
+// periodic sideways, so every aim is a spot of the same bed), and its first position is exactly
+// that (it starts a skin above the bed, out of contact, falling straight down). An aim beyond
+// half a side is refused, naming the option. The bed is read back to know its box.
+BOOST_AUTO_TEST_CASE(impact_falls_where_aimed) {
+  impact::Config c;
+  c.bed = impact_bed().string();
+  c.diameter = 3e-3;
+  c.drop_height = 0.01;
+  c.relax = 2 * c.spec.t_c / 50;
+  c.max_time = 2 * c.spec.t_c / 50;
+  c.settle = 1.0;
+  const Bed bed = read_bed(c.bed);
+  const Vec3 L = bed.box.length(), mid = 0.5 * (bed.box.lo + bed.box.hi);
+  c.aim_x = 0.3 * L.x();
+  c.aim_y = -0.45 * L.y();
+  double x = 0, y = 0;
+  bool seen = false;
+  auto hook = [&](const auto& sim) {
+    const auto& p = sim.particles;
+    if (seen || p.size() != bed.grains.size() + 1) return;
+    std::size_t k = 0;  // the projectile: the largest sphere
+    for (std::size_t q = 1; q < p.size(); ++q) if (p.R[q] > p.R[k]) k = q;
+    x = p.x[k].x();
+    y = p.x[k].y();
+    seen = true;
+  };
+  impact::run<Viscoelastic>(c, hook, [](long, double, double = 0) {});
+  BOOST_REQUIRE(seen);
+  BOOST_CHECK_EQUAL(x, mid.x() + c.aim_x);
+  BOOST_CHECK_EQUAL(y, mid.y() + c.aim_y);
+  for (const char* option : {"--aim-x", "--aim-y"}) {
+    impact::Config bad = c;
+    if (std::string(option) == "--aim-x") bad.aim_x = 0.51 * L.x(); else bad.aim_y = -0.51 * L.y();
+    try {
+      impact::run<Viscoelastic>(bad, NoHook{}, [](long, double, double = 0) {});
+      BOOST_ERROR(option << " beyond half a side was accepted");
+    } catch (const ParameterError& e) {
+      BOOST_CHECK_MESSAGE(std::string(e.what()).starts_with(std::string(option) + " = "), e.what());
+      BOOST_CHECK_MESSAGE(std::string(e.what()).find("half the bed's side") != std::string::npos, e.what());
+    }
+  }
+}
+
 // A data file as another code writes it (LAMMPS's write_data lists atoms in any order, with
 // image flags and comments): every grain read back by id with its own velocity and spin, and
 // the particles get radius d/2 and mass rho pi d^3 / 6 (atom_style sphere). Values checked

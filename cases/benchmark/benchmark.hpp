@@ -91,8 +91,8 @@ struct Result {
 template <class Model, class Sim>
 double bytes_per_grain(const Sim& sim) {
   const Particles& p = sim.particles;
-  const std::size_t vecs = p.x.size() + p.v.size() + p.w.size() + p.f.size() + p.t.size() + p.v_old.size() +
-                           p.w_old.size() + p.v_rate.size() + p.w_rate.size() + p.x_build.size();
+  const std::size_t vecs = p.x.size() + p.v.size() + p.w.size() + p.f.size() + p.t.size() + p.v_mean.size() +
+                           p.w_mean.size() + p.v_rate.size() + p.w_rate.size() + p.x_build.size();
   const std::size_t bytes = vecs * sizeof(Vec3) + (p.R.size() + p.m.size() + p.I.size() + p.inv_m.size() + p.inv_I.size()) * sizeof(double) +
                             2 * p.id.size() * sizeof(std::uint32_t);  // ids, near-list row starts
   return double(bytes) / p.size();

@@ -46,6 +46,7 @@ struct Config {
   double diameter = 5e-3;            // projectile (m)
   double projectile_density = 7800;  // kg/m^3 (steel)
   double drop_height = 0.05;         // m
+  double aim_x = 0, aim_y = 0;       // m, the impact point from the middle of the box
   ContactSpec spec{0.9, 0.9, 1e-4, 0.5, 0.5};
   double dt = 0;                     // 0: t_c / 50
   double relax = 2e-3;               // s, the bed alone first
@@ -147,10 +148,17 @@ Result run(const Config& cfg, Hook&& hook, Progress&& progress) {
     return e;
   };
   const double Dp = cfg.diameter, Rp = 0.5 * Dp;
-  const Vec3 c = 0.5 * (bed.box.lo + bed.box.hi);
   const Vec3 L = bed.box.length();
+  const Vec3 c = 0.5 * (bed.box.lo + bed.box.hi) + Vec3(cfg.aim_x, cfg.aim_y, 0);
   require(Dp + 2 * d_mean < 0.5 * std::min(L.x(), L.y()), "--diameter", Dp,
           "diameter < half the bed's width minus two grains (" + fmt(0.5 * std::min(L.x(), L.y()) - 2 * d_mean) + " m)");
+  // The bed is periodic sideways, so any point is a spot of the same bed: another aim samples
+  // how much a depth owes to the grains under the projectile. Within half a side either way,
+  // so that one aim names one spot.
+  require(std::isfinite(cfg.aim_x) && std::abs(cfg.aim_x) <= 0.5 * L.x(), "--aim-x", cfg.aim_x,
+          "|aim_x| <= half the bed's side (" + fmt(0.5 * L.x()) + " m)");
+  require(std::isfinite(cfg.aim_y) && std::abs(cfg.aim_y) <= 0.5 * L.y(), "--aim-y", cfg.aim_y,
+          "|aim_y| <= half the bed's side (" + fmt(0.5 * L.y()) + " m)");
   res.v0 = std::sqrt(2 * cfg.g * cfg.drop_height);
   const double mp = cfg.projectile_density * pi / 6 * Dp * Dp * Dp;
   res.impact_energy = 0.5 * mp * res.v0 * res.v0;

@@ -25,6 +25,8 @@ int main(int argc, char** argv) {
          "projectile density (kg/m^3)")
         ("drop-height", cli::po::value(&cfg.drop_height)->default_value(cfg.drop_height),
          "free-fall height before the impact (m); impact speed sqrt(2 g h)")
+        ("aim-x", cli::po::value(&cfg.aim_x)->default_value(cfg.aim_x), "impact point: x from the middle of the box (m)")
+        ("aim-y", cli::po::value(&cfg.aim_y)->default_value(cfg.aim_y), "impact point: y from the middle of the box (m)")
         ("relax", cli::po::value(&cfg.relax)->default_value(cfg.relax), "the bed alone first (s)")
         ("settle", cli::po::value(&cfg.settle)->default_value(cfg.settle),
          "stop once the projectile has been slower than 1% of the impact speed this long (s)")
@@ -56,6 +58,7 @@ int main(int argc, char** argv) {
                      {"diameter", cfg.diameter},
                      {"projectile_density", cfg.projectile_density},
                      {"drop_height", cfg.drop_height},
+                     {"aim", {cfg.aim_x, cfg.aim_y}},
                      {"impact_speed", r.v0},
                      {"impact_energy", r.impact_energy},
                      {"final_depth", r.final_depth},
