@@ -13,9 +13,11 @@ same drop heights on
     same grains and depth, so only the distance to the periodic images changes);
   - a bed twice as deep (12000 grains, 16 mm sides), deposited the same way;
   - the reproduction's bed deposited and hit at other contact durations (--other-t-c);
+  - the reproduction's bed hit at other spots (--spots, impact --aim-x/--aim-y; the corner
+    (8, 8) mm is the spot the 2 x 2 tiling's middle hits), for the scatter a spot brings;
 
 and fits the exponent of final depth against H on each. Not part of the reproduction (about 80
-minutes on two cores; docs/dense/size has its last report).
+minutes on two cores, 10 more for the spots; docs/dense/size has its last report).
 
     /usr/bin/python3 cases/impact_size.py --bin build/bin --out results/impact_size
 """
@@ -51,6 +53,8 @@ def main(argv=None):
     ap.add_argument("--replicates", type=int, nargs="+", default=[1, 2, 3], help="n x n tilings of the shallow bed")
     ap.add_argument("--other-t-c", type=float, nargs="*", default=[1e-4, 1.25e-5],
                     help="the shallow bed and its impacts at these contact durations too")
+    ap.add_argument("--spots", nargs="*", default=["4,4", "-4,4", "4,-4", "-4,-4", "8,8"],
+                    help="aims x,y (mm from the middle) on the reproduction's bed, besides the middle")
     ap.add_argument("--jobs", type=int, default=os.cpu_count() or 2)
     ap.add_argument("--reuse", action="store_true", help="keep runs already done in OUT/runs (their summary)")
     a = ap.parse_args(argv)
@@ -80,27 +84,34 @@ def main(argv=None):
         if s is None:
             sys.exit(f"error: the {k} bed did not deposit: {err}")
 
-    # (label, bed, n x n tiling, t_c)
-    cases = [(f"shallow x{n}", "shallow", n, tc) for n in a.replicates] + [("deep x1", "deep", 1, tc)]
-    cases += [(f"shallow x1, t_c {t:g} s", f"shallow_tc{t:g}", 1, t) for t in a.other_t_c]
+    # (label, bed, n x n tiling, t_c, aim in m from the middle)
+    spots = [tuple(1e-3 * float(v) for v in sp.split(",")) for sp in a.spots]
+    if any(len(sp) != 2 or max(abs(v) for v in sp) > 0.008 for sp in spots):
+        sys.exit(f"error: --spots = {' '.join(a.spots)}: each x,y in mm, within 8 mm of the middle")
+    cases = [(f"shallow x{n}", "shallow", n, tc, (0, 0)) for n in a.replicates] + [("deep x1", "deep", 1, tc, (0, 0))]
+    cases += [(f"shallow x1, t_c {t:g} s", f"shallow_tc{t:g}", 1, t, (0, 0)) for t in a.other_t_c]
+    cases += [(f"shallow x1 at ({1e3 * x:g}, {1e3 * y:g}) mm", "shallow", 1, tc, (x, y)) for x, y in spots]
+    aim_tag = lambda aim: "" if aim == (0, 0) else f"_at{1e3 * aim[0]:g},{1e3 * aim[1]:g}"  # noqa: E731
     imp = {}
     with cf.ThreadPoolExecutor(max_workers=a.jobs) as pool:
         jobs = {}
         # The costliest first, so that the workers finish together.
-        for label, b, n, t in sorted(cases, key=lambda c: -beds[c[1]][0] * c[2] ** 2 / c[3]):
+        for label, b, n, t, aim in sorted(cases, key=lambda c: -beds[c[1]][0] * c[2] ** 2 / c[3]):
             for h in a.heights:
                 args = ["--bed", os.path.join(runs, f"bed_{b}", "bed.data"), "--replicate", str(n), "--diameter",
                         str(a.diameter), "--drop-height", str(h), "--max-time", "0.1", "--t-c", str(t)]
+                if aim != (0, 0):
+                    args += ["--aim-x", repr(aim[0]), "--aim-y", repr(aim[1])]
                 jobs[(label, h)] = pool.submit(dense.run, exe("impact"), args,
-                                               os.path.join(runs, f"impact_{b}_x{n}_h{h:g}"))
+                                               os.path.join(runs, f"impact_{b}_x{n}_h{h:g}{aim_tag(aim)}"))
         for k, j in jobs.items():
             imp[k] = j.result()
 
-    COLUMNS = ["bed", "grains", "side", "surface", "t_c", "drop_height", "impact_speed", "final_depth", "total_drop",
+    COLUMNS = ["bed", "grains", "side", "surface", "t_c", "aim_x", "aim_y", "drop_height", "impact_speed", "final_depth", "total_drop",
                "stopping_time", "dissipated_over_energy_brought", "max_overlap_over_radius", "wall_seconds"]
     rows, fits = [], {}  # a dict per impact, keyed by COLUMNS, or {bed, drop_height, error}
     fig, ax = plt.subplots(figsize=(7, 4.8))
-    for label, b, n, t in cases:
+    for label, b, n, t, aim in cases:
         s_bed = bed[b][0]
         pts = []
         for h in a.heights:
@@ -109,7 +120,7 @@ def main(argv=None):
                 rows.append(dict(bed=label, drop_height=h, error=err))
                 continue
             rows.append(dict(bed=label, grains=s["grains"], side=0.016 * n, surface=s_bed["surface"], t_c=t,
-                             drop_height=h, impact_speed=s["impact_speed"], final_depth=s["final_depth"],
+                             aim_x=aim[0], aim_y=aim[1], drop_height=h, impact_speed=s["impact_speed"], final_depth=s["final_depth"],
                              total_drop=s["total_drop"], stopping_time=s["stopping_time"],
                              dissipated_over_energy_brought=s["dissipated"] / (s["impact_energy"] + s["potential_lost"]),
                              max_overlap_over_radius=s["max_overlap_over_radius"], wall_seconds=s["wall_seconds"]))
@@ -119,7 +130,7 @@ def main(argv=None):
         low_ran = all(imp[(label, h)][0] is not None for h in a.heights[:2])
         fits[label] = (fit_exponent(pts) if len(pts) == len(a.heights) else None,
                        fit_exponent(pts[:2]) if low_ran else None)
-        if len(pts) >= 2:
+        if len(pts) >= 2 and aim == (0, 0):  # the spots: their spread, in the table below
             ax.loglog([p[0] for p in pts], [1e3 * p[1] for p in pts], "o-",
                       label=f"{label}: {0.016 * n * 1e3:g} mm sides, {1e3 * s_bed['surface']:.1f} mm deep, "
                             f"t_c {t:g} s" + (f": H^{fits[label][0]:.3f}" if fits[label][0] else ""))
@@ -142,7 +153,8 @@ def main(argv=None):
            f"`cases/impact_size.py`: `impact-{a.model} --diameter {a.diameter} --t-c {a.t_c:g}` at drop heights "
            f"{', '.join(f'{h:g}' for h in a.heights)} m on the reproduction's bed (`deposition-viscoelastic --grains "
            f"6000 --width 0.016 --t-c {a.t_c:g}`), that bed tiled n x n sideways (`--replicate n`), and a bed twice "
-           "as deep (12000 grains). Exponent: least squares of log d against log H.", "",
+           "as deep (12000 grains); the reproduction's bed also hit off its middle (`--aim-x`, `--aim-y`). "
+           "Exponent: least squares of log d against log H.", "",
            "![size](impact_size.png)", "",
            "| bed | grains | side (mm) | depth of the bed (mm) | t_c (s) | h (m) | final depth (mm) | H (m) | "
            "stopping time (ms) | dissipated / brought | deepest overlap / R | wall time (s) |",
@@ -160,6 +172,28 @@ def main(argv=None):
     lo = " - ".join(f"{h:g}" for h in a.heights[:2])
     rep += ["", f"| bed | exponent of d against H, every height | over h = {lo} m |", "|---|---|---|"]
     rep += [f"| {k} | {fmt(v[0])} | {fmt(v[1])} |" for k, v in fits.items()]
+    # The spots of the reproduction's bed side by side: how much a depth and the exponent owe to
+    # where the projectile lands (sample standard deviation over the spots that ran).
+    spot = ["shallow x1"] + [c[0] for c in cases if c[1] == "shallow" and c[2] == 1 and c[4] != (0, 0)]
+    if len(spot) > 1:
+        def spread(vs):
+            m = sum(vs) / len(vs)
+            sd = math.sqrt(sum((v - m) ** 2 for v in vs) / (len(vs) - 1)) if len(vs) > 1 else float("nan")
+            return m, sd, min(vs), max(vs)
+        rep += ["", f"The reproduction's bed (16 mm sides) hit at {len(spot)} spots (the middle and "
+                f"{', '.join(k.split(' at ')[1] for k in spot[1:])} from it):", "",
+                "| h (m) | spots | mean final depth (mm) | standard deviation (mm) | smallest - largest (mm) | sd / mean |",
+                "|---|---|---|---|---|---|"]
+        for h in a.heights:
+            ds = [1e3 * imp[(k, h)][0]["final_depth"] for k in spot if imp[(k, h)][0] is not None]
+            if len(ds) > 1:
+                m, sd, lo_, hi_ = spread(ds)
+                rep.append(f"| {h:g} | {len(ds)} | {m:.2f} | {sd:.2f} | {lo_:.2f} - {hi_:.2f} | {sd / m:.3f} |")
+        ex = [fits[k][0] for k in spot if fits[k][0] is not None]
+        if len(ex) > 1:
+            m, sd, lo_, hi_ = spread(ex)
+            rep += ["", f"Exponent over every height, {len(ex)} spots: mean {m:.3f}, standard deviation {sd:.3f}, "
+                    f"{lo_:.3f} - {hi_:.3f}."]
     rep.append("")
     with open(os.path.join(a.out, "report.md"), "w") as f:
         f.write("\n".join(rep))
