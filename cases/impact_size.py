@@ -174,14 +174,14 @@ def main(argv=None):
     rep += [f"| {k} | {fmt(v[0])} | {fmt(v[1])} |" for k, v in fits.items()]
     # The spots of the reproduction's bed side by side: how much a depth and the exponent owe to
     # where the projectile lands (sample standard deviation over the spots that ran).
-    spot = ["shallow x1"] + [c[0] for c in cases if c[1] == "shallow" and c[2] == 1 and c[4] != (0, 0)]
+    spot = [c[0] for c in cases if c[1] == "shallow" and c[2] == 1]  # the middle first, when x1 ran
     if len(spot) > 1:
         def spread(vs):
             m = sum(vs) / len(vs)
             sd = math.sqrt(sum((v - m) ** 2 for v in vs) / (len(vs) - 1)) if len(vs) > 1 else float("nan")
             return m, sd, min(vs), max(vs)
-        rep += ["", f"The reproduction's bed (16 mm sides) hit at {len(spot)} spots (the middle and "
-                f"{', '.join(k.split(' at ')[1] for k in spot[1:])} from it):", "",
+        rep += ["", f"The reproduction's bed (16 mm sides) hit at {len(spot)} spots ("
+                f"{', '.join(k.split(' at ')[1] if ' at ' in k else '(0, 0) mm' for k in spot)} from the middle):", "",
                 "| h (m) | spots | mean final depth (mm) | standard deviation (mm) | smallest - largest (mm) | sd / mean |",
                 "|---|---|---|---|---|---|"]
         for h in a.heights:
