@@ -529,13 +529,14 @@ class Simulator {
   void kick(double h) {
     Particles& p = particles;
     for_each_index(static_cast<long>(p.size()), parallel_grains, [&](long k) {
-      const Vec3 v0 = p.v[k];
-      p.v[k] = mul_add(h * p.inv_m[k], p.f[k], v0);
-      if constexpr (ledger) p.v_mean[k] = 0.5 * (p.v[k] + v0);  // what book_kick reads
+      // The values held, not read back after their store (kick_drift says why).
+      const Vec3 v0 = p.v[k], v1 = mul_add(h * p.inv_m[k], p.f[k], v0);
+      p.v[k] = v1;
+      if constexpr (ledger) p.v_mean[k] = 0.5 * (v1 + v0);  // what book_kick reads
       if constexpr (rotation) {
-        const Vec3 w0 = p.w[k];
-        p.w[k] = mul_add(h * p.inv_I[k], p.t[k], w0);
-        if constexpr (ledger) p.w_mean[k] = 0.5 * (p.w[k] + w0);
+        const Vec3 w0 = p.w[k], w1 = mul_add(h * p.inv_I[k], p.t[k], w0);
+        p.w[k] = w1;
+        if constexpr (ledger) p.w_mean[k] = 0.5 * (w1 + w0);
       }
     });
     if constexpr (ledger) book_kick(h);
