@@ -47,14 +47,27 @@ IMPACT_T_C = 2.5e-5
 REUSE = False  # --reuse: keep the runs already in OUT/runs
 
 
+def same_run(binary, command, out):
+    """Whether `out` holds a finished run of this very command (its provenance says so): a
+    summary left by other options, another model or an unfinished run is not reused."""
+    try:
+        with open(os.path.join(out, "provenance.json")) as f:
+            prov = json.load(f)
+        first = prov["sessions"][0]["command_line"]
+    except (OSError, ValueError, KeyError, IndexError, TypeError):
+        return False
+    return (prov.get("status") == "complete" and os.path.basename(first[0]) == os.path.basename(binary) and first[1:] == command)
+
+
 def run(binary, args, out):
     """Run one case binary into `out`; its summary, or None and its error line."""
     done = os.path.join(out, "summary.json")
-    if REUSE and os.path.isfile(done):
+    command = args + ["--quiet", "--out", out, "--overwrite"]
+    if REUSE and os.path.isfile(done) and same_run(binary, command, out):
         with open(done) as f:
             return json.load(f), ""
     os.makedirs(out, exist_ok=True)
-    p = subprocess.run([binary] + args + ["--quiet", "--out", out, "--overwrite"], capture_output=True, text=True)
+    p = subprocess.run([binary] + command, capture_output=True, text=True)
     if p.returncode != 0:
         last = p.stderr.strip().splitlines()[-1] if p.stderr.strip() else f"exit status {p.returncode}"
         return None, last.removeprefix("error: ")
@@ -113,7 +126,7 @@ def main(argv=None):
     ap.add_argument("--rest-time", type=float, default=0.5, help="the rest test's longest run (s)")
     ap.add_argument("--jobs", type=int, default=os.cpu_count() or 2)
     ap.add_argument("--vtk", action="store_true", help="ParaView frames of one impact per reading")
-    ap.add_argument("--reuse", action="store_true", help="keep runs already done in OUT/runs (their summary)")
+    ap.add_argument("--reuse", action="store_true", help="keep the runs already done in OUT/runs by the same command (their summary)")
     a = ap.parse_args(argv)
     global REUSE
     REUSE = a.reuse

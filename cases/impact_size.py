@@ -56,7 +56,7 @@ def main(argv=None):
     ap.add_argument("--spots", nargs="*", default=["4,4", "-4,4", "4,-4", "-4,-4", "8,8"],
                     help="aims x,y (mm from the middle) on the reproduction's bed, besides the middle")
     ap.add_argument("--jobs", type=int, default=os.cpu_count() or 2)
-    ap.add_argument("--reuse", action="store_true", help="keep runs already done in OUT/runs (their summary)")
+    ap.add_argument("--reuse", action="store_true", help="keep the runs already done in OUT/runs by the same command (their summary)")
     a = ap.parse_args(argv)
     dense.REUSE = a.reuse
     a.heights = sorted(a.heights)  # the fit over "the lowest two" takes the first two

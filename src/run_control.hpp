@@ -9,10 +9,10 @@
 //   control.finish();
 //
 // The hook, called once before the first step and after every step:
-//  - first call: on --restart, load the state (simulator, the case's own running state given
-//    by keep(), the ParaView collections); otherwise refuse parameters whose overlaps the
-//    positions cannot resolve, and an output folder holding an earlier run's results without
-//    --overwrite. Then write OUT/config.ini (the resolved configuration: --config OUT/config.ini
+//  - first call: refuse an output folder another run holds (lock_out); on --restart, load the
+//    state (simulator, the case's own running state given by keep(), the ParaView
+//    collections); otherwise refuse parameters whose overlaps the positions cannot resolve,
+//    and an output folder holding an earlier run's results without --overwrite. Then write OUT/config.ini (the resolved configuration: --config OUT/config.ini
 //    reproduces the run) and OUT/provenance.json (program, model, version, git commit, command
 //    line of each session), and catch SIGINT and SIGTERM.
 //  - every call: the ParaView frame; a checkpoint every --checkpoint-every steps; on a signal, or
@@ -26,6 +26,11 @@
 // and by calling the hook once its own bookkeeping of the step is done.
 #pragma once
 
+#include <fcntl.h>
+#include <sys/file.h>
+#include <unistd.h>
+
+#include <cerrno>
 #include <csignal>
 #include <ctime>
 #include <filesystem>
@@ -101,6 +106,11 @@ class Control {
  public:
   Control(std::string case_name, std::string model, Limits limits)
       : case_(std::move(case_name)), model_(std::move(model)), limits_(limits) {}
+  ~Control() {
+    if (lock_fd_ >= 0) ::close(lock_fd_);
+  }
+  Control(const Control&) = delete;
+  Control& operator=(const Control&) = delete;
   std::string program() const { return case_ + "-" + model_; }
 
   void add_options(po::options_description& d) {
@@ -249,6 +259,7 @@ class Control {
   double later_speed_ = 0;
   Stopwatch clock_;
   nlohmann::json provenance_;
+  int lock_fd_ = -1;  // the output folder's lock (lock_out)
 
   bool restartable() const { return !kept_.empty(); }
 
@@ -261,11 +272,13 @@ class Control {
       if (!restart_.empty()) throw ParameterError("--restart = " + restart_ + " is not supported: allowed no --restart (" + program() + " does not support restarts)");
     }
     if (!restart_.empty()) {
+      lock_out("--restart = " + restart_ + ": its output folder " + out_);
       load(sim);
     } else {
       check_resolution(sim);
       if (fs::exists(out) && !fs::is_directory(out))
         throw ParameterError("--out = " + out_ + " is a file: allowed a folder");
+      lock_out("--out = " + out_);
       if (fs::exists(out) && !fs::is_empty(out) && limits_.fresh_out) {
         if (!overwrite_)
           throw ParameterError("--out = " + out_ + " holds an earlier run's results: allowed a new or empty folder, or --overwrite (or --restart " +
@@ -284,7 +297,6 @@ class Control {
     detail::caught_signal = 0;  // from here on a signal stops the run cleanly
     std::signal(SIGINT, detail::on_signal);
     std::signal(SIGTERM, detail::on_signal);
-    fs::create_directories(out);
     write_file_atomic(out / "config.ini", "# " + program() + ", resolved configuration: " + program() +
                                               " --config config.ini reproduces this run\n" + resolved_);
     nlohmann::json session{{"command_line", argv_}, {"started", detail::utc_now()}, {"from_step", sim.steps}};
@@ -313,6 +325,21 @@ class Control {
       provenance_["status"] = "failed";
       try { write_provenance(); } catch (...) {}
     };
+  }
+
+  // One run at a time in an output folder. Two would write the same checkpoint's temporary
+  // (one truncating what the other is writing) and rename each other's files away: seen as a
+  // run dying on a rename, and once as a checkpoint whose grain ids did not agree. An
+  // advisory lock on the folder itself, so that nothing is written into it, which the kernel
+  // drops when the process ends, however it ends (no stale lock to clear by hand).
+  void lock_out(const std::string& what) {
+    std::filesystem::create_directories(out_);
+    lock_fd_ = ::open(out_.c_str(), O_RDONLY | O_DIRECTORY | O_CLOEXEC);
+    if (lock_fd_ < 0) throw ParameterError(what + " cannot be opened: allowed a folder this run can read");
+    // Only a lock held elsewhere refuses: a file system without flock (some cluster mounts
+    // answer ENOLCK or EINVAL) runs unguarded, as before.
+    if (::flock(lock_fd_, LOCK_EX | LOCK_NB) != 0 && errno == EWOULDBLOCK)
+      throw ParameterError(what + " is in use by another run: allowed a folder no other run is writing into");
   }
 
   void write_provenance() { write_json(std::filesystem::path(out_) / "provenance.json", provenance_); }

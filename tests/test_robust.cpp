@@ -5,6 +5,8 @@
 #define BOOST_TEST_MODULE robust
 #include <boost/test/unit_test.hpp>
 
+#include <sys/file.h>
+
 #include <cmath>
 #include <cstring>
 
@@ -422,6 +424,54 @@ BOOST_AUTO_TEST_CASE(signals_checkpoint_and_resume) {
       expect_same_output(d / "full", d / out);
     }
   }
+}
+
+// What another run holding a folder looks like to a run: the lock lock_out takes.
+struct HeldFolder {
+  int fd;
+  explicit HeldFolder(const fs::path& dir) : fd(open(dir.c_str(), O_RDONLY | O_DIRECTORY | O_CLOEXEC)) {
+    BOOST_TEST_REQUIRE(fd >= 0);
+    BOOST_TEST_REQUIRE(flock(fd, LOCK_EX | LOCK_NB) == 0);
+  }
+  ~HeldFolder() { close(fd); }
+};
+
+// Two runs writing one folder wrote the same checkpoint temporary and renamed each other's files
+// away (one died on a rename; a checkpoint once held grain ids that did not agree). A second run
+// is refused, fresh (even with --overwrite, which would delete the first run's files) or
+// restarting, and touches nothing; once the folder is free, the same commands run.
+BOOST_AUTO_TEST_CASE(one_run_at_a_time_in_an_output_folder) {
+  TempDir t("busy");
+  const fs::path& d = t.path;
+  BOOST_TEST_REQUIRE(run("column-pournin", {"--out", "part", "--max-steps", "700"}, d).status == 4);
+  {
+    HeldFolder held(d / "part");
+    expect_refusal("column-pournin", {"--out", "part", "--overwrite"}, d,
+                   "--out = part is in use by another run: allowed a folder no other run is writing into", d / "part");
+    expect_refusal("column-pournin", {"--restart", "part/checkpoint.h5", "--max-steps", "100000"}, d,
+                   "--restart = part/checkpoint.h5: its output folder part is in use by another run", d / "part");
+  }
+  // A live run: a second deposition into its folder while it runs, then the first is stopped.
+  fs::create_directories(d / "second");
+  std::vector<std::string> a = deposition_args;
+  a.insert(a.end(), {"--out", "live"});
+  Outcome second;
+  const Outcome first = run("deposition-walton", a, d, 60, [&](pid_t pid) {
+    if (!fs::exists(d / "live" / "provenance.json")) return false;
+    std::vector<std::string> b = deposition_args;
+    b.insert(b.end(), {"--out", "../live", "--overwrite"});
+    second = run("deposition-walton", b, d / "second");
+    kill(pid, SIGTERM);
+    return true;
+  });
+  BOOST_TEST(second.status == 2, second.err);
+  BOOST_TEST(second.err_lines() == 1);
+  BOOST_TEST(second.err.find("--out = ../live is in use by another run") != std::string::npos, second.err);
+  BOOST_TEST(fs::exists(d / "live" / "provenance.json"));  // the refusal removed nothing of the first run's
+  BOOST_TEST(first.status == 128 + SIGTERM, first.err);
+  BOOST_TEST(fs::exists(d / "live" / "checkpoint.h5"));
+  // Free again: the restart runs.
+  BOOST_TEST(run("column-pournin", {"--restart", "part/checkpoint.h5", "--max-steps", "100000"}, d).status == 0);
 }
 
 BOOST_AUTO_TEST_CASE(restart_file_refusals) {
