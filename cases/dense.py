@@ -47,16 +47,45 @@ IMPACT_T_C = 2.5e-5
 REUSE = False  # --reuse: keep the runs already in OUT/runs
 
 
+# Options that say where and how a run reports, not what it computes (results do not depend
+# on the thread count).
+NOT_PHYSICS = ("--out", "--quiet", "--overwrite", "--threads")
+
+
+def options(command):
+    """A command line's options as {name: value}: numbers as numbers (2.5e-5 is 2.5e-05), files
+    by their real path (seen from the folder the script runs in)."""
+    opts, k = {}, 0
+    while k < len(command):
+        name = command[k]
+        k += 1
+        if not name.startswith("--"):
+            continue
+        value = True
+        if k < len(command) and not command[k].startswith("--"):
+            value, k = command[k], k + 1
+            try:
+                value = float(value)
+            except ValueError:
+                if os.path.exists(value):  # an input file, however it was named from here
+                    value = os.path.realpath(value)
+        if name not in NOT_PHYSICS:
+            opts[name] = value
+    return opts
+
+
 def same_run(binary, command, out):
-    """Whether `out` holds a finished run of this very command (its provenance says so): a
-    summary left by other options, another model or an unfinished run is not reused."""
+    """Whether `out` holds a finished run of this computation: its provenance names the same
+    binary and the same options (where it wrote and how it reported aside). A summary left by
+    other options, another model or an unfinished run is not reused."""
     try:
         with open(os.path.join(out, "provenance.json")) as f:
             prov = json.load(f)
         first = prov["sessions"][0]["command_line"]
     except (OSError, ValueError, KeyError, IndexError, TypeError):
         return False
-    return (prov.get("status") == "complete" and os.path.basename(first[0]) == os.path.basename(binary) and first[1:] == command)
+    return (prov.get("status") == "complete" and os.path.basename(first[0]) == os.path.basename(binary) and
+            options(first[1:]) == options(command))
 
 
 def run(binary, args, out):

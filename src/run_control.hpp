@@ -12,9 +12,10 @@
 //  - first call: refuse an output folder another run holds (lock_out); on --restart, load the
 //    state (simulator, the case's own running state given by keep(), the ParaView
 //    collections); otherwise refuse parameters whose overlaps the positions cannot resolve,
-//    and an output folder holding an earlier run's results without --overwrite. Then write OUT/config.ini (the resolved configuration: --config OUT/config.ini
-//    reproduces the run) and OUT/provenance.json (program, model, version, git commit, command
-//    line of each session), and catch SIGINT and SIGTERM.
+//    and an output folder holding an earlier run's results without --overwrite. Then write
+//    OUT/config.ini (the resolved configuration: --config OUT/config.ini reproduces the run)
+//    and OUT/provenance.json (program, model, version, git commit, command line of each
+//    session), and catch SIGINT and SIGTERM.
 //  - every call: the ParaView frame; a checkpoint every --checkpoint-every steps; on a signal, or
 //    at --max-steps or --max-wall-seconds, a checkpoint and a last frame, then the run stops
 //    with its own exit status (resumable with --restart OUT/checkpoint.h5).
@@ -328,10 +329,11 @@ class Control {
   }
 
   // One run at a time in an output folder. Two would write the same checkpoint's temporary
-  // (one truncating what the other is writing) and rename each other's files away: seen as a
-  // run dying on a rename, and once as a checkpoint whose grain ids did not agree. An
-  // advisory lock on the folder itself, so that nothing is written into it, which the kernel
-  // drops when the process ends, however it ends (no stale lock to clear by hand).
+  // (one truncating what the other is writing) and rename each other's files away: seen as
+  // runs dying on a create or a rename (and, our reading, a checkpoint once refused for grain
+  // ids that did not agree). An advisory lock on the folder itself, so that nothing is written
+  // into it, which the kernel drops when the process ends, however it ends (no stale lock to
+  // clear by hand).
   void lock_out(const std::string& what) {
     std::filesystem::create_directories(out_);
     lock_fd_ = ::open(out_.c_str(), O_RDONLY | O_DIRECTORY | O_CLOEXEC);

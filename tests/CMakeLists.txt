@@ -31,6 +31,8 @@ endif()
 if(DEM_PYTHON)
   add_test(NAME accuracy_short COMMAND ${DEM_PYTHON} ${CMAKE_SOURCE_DIR}/cases/accuracy/study.py --short
            --bin ${CMAKE_BINARY_DIR}/bin --out ${CMAKE_BINARY_DIR}/accuracy_short)
+  # Which finished runs the sweeps' --reuse keeps (cases/dense.py).
+  add_test(NAME scripts_reuse COMMAND ${DEM_PYTHON} ${CMAKE_SOURCE_DIR}/tests/test_reuse.py)
 endif()
 # ctest -j2 runs two suites at once on two cores: one OpenMP thread each (the thread tests set
 # their own counts), so that no suite's threads wait for a core the other suite holds.

@@ -437,9 +437,9 @@ struct HeldFolder {
 };
 
 // Two runs writing one folder wrote the same checkpoint temporary and renamed each other's files
-// away (one died on a rename; a checkpoint once held grain ids that did not agree). A second run
-// is refused, fresh (even with --overwrite, which would delete the first run's files) or
-// restarting, and touches nothing; once the folder is free, the same commands run.
+// away (runs died on a create or a rename). A second run is refused, fresh (even with
+// --overwrite, which would delete the first run's files) or restarting, and touches nothing;
+// once the folder is free, the same restart runs.
 BOOST_AUTO_TEST_CASE(one_run_at_a_time_in_an_output_folder) {
   TempDir t("busy");
   const fs::path& d = t.path;
