@@ -9,8 +9,9 @@ heights (Nelson et al., PRL 101, 068001, 2008). This script runs one model's imp
 same drop heights on
 
   - the reproduction's bed (6000 grains, 16 mm sides, 20.7 mm deep);
-  - the same bed tiled 2 x 2 and 3 x 3 sideways (impact --replicate: 32 and 48 mm sides, the
-    same grains and depth, so only the distance to the periodic images changes);
+  - the same bed tiled 2 x 2, 3 x 3 and 4 x 4 sideways (impact --replicate: 32, 48 and 64 mm
+    sides, the same grains and depth, so only the distance to the periodic images changes; the
+    odd tilings are hit on the single bed's middle, the even ones on its corner);
   - a bed twice as deep (12000 grains, 16 mm sides), deposited the same way;
   - the reproduction's bed deposited and hit at other contact durations (--other-t-c);
   - the reproduction's bed hit at other spots (--spots, impact --aim-x/--aim-y; the corner
@@ -50,7 +51,7 @@ def main(argv=None):
     ap.add_argument("--heights", type=float, nargs="+", default=dense.HEIGHTS)
     ap.add_argument("--diameter", type=float, default=0.004)
     ap.add_argument("--t-c", type=float, default=dense.IMPACT_T_C)
-    ap.add_argument("--replicates", type=int, nargs="+", default=[1, 2, 3], help="n x n tilings of the shallow bed")
+    ap.add_argument("--replicates", type=int, nargs="+", default=[1, 2, 3, 4], help="n x n tilings of the shallow bed")
     ap.add_argument("--other-t-c", type=float, nargs="*", default=[1e-4, 1.25e-5],
                     help="the shallow bed and its impacts at these contact durations too")
     ap.add_argument("--spots", nargs="*", default=["4,4", "-4,4", "4,-4", "-4,-4", "8,8"],
@@ -194,6 +195,31 @@ def main(argv=None):
             m, sd, lo_, hi_ = spread(ex)
             rep += ["", f"Exponent over every height, {len(ex)} spots: mean {m:.3f}, standard deviation {sd:.3f}, "
                     f"{lo_:.3f} - {hi_:.3f}."]
+    # The same grains under the projectile at every width: the middle of an n x n tiling is the
+    # single bed's middle for odd n, its corner (8, 8) mm for even n (the box's middle is n x 8 mm
+    # from its edge), so each spot of the single bed has a series of widths.
+    series = {}
+    for label, b, n, t, aim in cases:
+        if b != "shallow" or t != tc:
+            continue
+        if n == 1:
+            spot_mm = (round(1e3 * aim[0], 6), round(1e3 * aim[1], 6))
+        elif aim == (0, 0):
+            spot_mm = (0.0, 0.0) if n % 2 else (8.0, 8.0)
+        else:
+            continue
+        series.setdefault(spot_mm, []).append((n, label))
+    series = {k: sorted(v) for k, v in series.items() if len(v) > 1}
+    if series:
+        rep += ["", "The same spot of the same grains, the bed widened (the middle of an n x n tiling is the single "
+                "bed's middle for odd n, its corner (8, 8) mm for even n):", "",
+                "| spot (mm) | side (mm) | " + " | ".join(f"d at h = {h:g} m (mm)" for h in a.heights) +
+                " | exponent, every height |", "|---|---|" + "---|" * len(a.heights) + "---|"]
+        for spot_mm, members in series.items():
+            for n, label in members:
+                ds = [f"{1e3 * imp[(label, h)][0]['final_depth']:.2f}" if imp[(label, h)][0] is not None else "failed"
+                      for h in a.heights]
+                rep.append(f"| ({spot_mm[0]:g}, {spot_mm[1]:g}) | {16 * n} | " + " | ".join(ds) + f" | {fmt(fits[label][0])} |")
     rep.append("")
     with open(os.path.join(a.out, "report.md"), "w") as f:
         f.write("\n".join(rep))
