@@ -15,10 +15,12 @@ same drop heights on
   - a bed twice as deep (12000 grains, 16 mm sides), deposited the same way;
   - the reproduction's bed deposited and hit at other contact durations (--other-t-c);
   - the reproduction's bed hit at other spots (--spots, impact --aim-x/--aim-y; the corner
-    (8, 8) mm is the spot the 2 x 2 tiling's middle hits), for the scatter a spot brings;
+    (8, 8) mm is the spot the middles of the 2 x 2 and 4 x 4 tilings hit), for the scatter a
+    spot brings;
 
 and fits the exponent of final depth against H on each. Not part of the reproduction (about 80
-minutes on two cores, 10 more for the spots; docs/dense/size has its last report).
+minutes on two cores, 10 more for the spots and about an hour more for the 4 x 4 tiling, whose
+three impacts took 32 - 38 minutes of one core each; docs/dense/size has its last report).
 
     /usr/bin/python3 cases/impact_size.py --bin build/bin --out results/impact_size
 """
