@@ -35,6 +35,9 @@ sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
 import dense  # noqa: E402  (its run(), write_csv() and matplotlib set-up)
 
 plt = dense.plt
+SIDE = 0.016  # the reproduction's bed: periodic sides (m), as cases/dense.py deposits it
+HALF = 0.5 * SIDE  # its corner is (HALF, HALF) from the middle, the spot the even tilings' middles hit
+NUDGE = 1e-9  # m: the aim's nudge (1e-6 of a grain's diameter), far below any spot's effect
 
 
 def fit_exponent(pts):
@@ -43,6 +46,13 @@ def fit_exponent(pts):
     ys = [math.log(d) for _, d in pts]
     mx, my = sum(xs) / len(xs), sum(ys) / len(ys)
     return sum((x - mx) * (y - my) for x, y in zip(xs, ys)) / sum((x - mx) ** 2 for x in xs)
+
+
+def spread(vs):
+    """Mean, sample standard deviation, smallest and largest."""
+    m = sum(vs) / len(vs)
+    sd = math.sqrt(sum((v - m) ** 2 for v in vs) / (len(vs) - 1)) if len(vs) > 1 else float("nan")
+    return m, sd, min(vs), max(vs)
 
 
 def main(argv=None):
@@ -58,10 +68,22 @@ def main(argv=None):
                     help="the shallow bed and its impacts at these contact durations too")
     ap.add_argument("--spots", nargs="*", default=["4,4", "-4,4", "4,-4", "-4,-4", "8,8"],
                     help="aims x,y (mm from the middle) on the reproduction's bed, besides the middle")
+    ap.add_argument("--nudges", type=int, default=3,
+                    help="the middle and the corner of the reproduction's bed hit again with the aim moved by "
+                         "1, 2, ... NUDGES nm in x: the scatter of chaos alone (0: none)")
+    ap.add_argument("--deep", action=argparse.BooleanOptionalAction, default=True, help="the bed twice as deep")
     ap.add_argument("--jobs", type=int, default=os.cpu_count() or 2)
     ap.add_argument("--reuse", action="store_true", help="keep the runs already done in OUT/runs by the same command (their summary)")
     a = ap.parse_args(argv)
     dense.REUSE = a.reuse
+    try:
+        spots = [tuple(1e-3 * float(v) for v in sp.split(",")) for sp in a.spots]
+    except ValueError:
+        spots = [()]
+    if any(len(sp) != 2 or not max(abs(v) for v in sp) <= HALF for sp in spots):
+        sys.exit(f"error: --spots = {' '.join(a.spots)}: each x,y in mm, within {1e3 * HALF:g} mm of the middle")
+    if a.nudges < 0:
+        sys.exit(f"error: --nudges = {a.nudges}: allowed 0, 1, 2, ...")
     a.heights = sorted(a.heights)  # the fit over "the lowest two" takes the first two
     t0 = time.time()
     runs = os.path.join(a.out, "runs")
@@ -76,11 +98,11 @@ def main(argv=None):
     # durations (each deposited at the t_c of its impacts: a bed made stiffer after settling is
     # not at rest). All with the viscoelastic model, as cases/dense.py does.
     tc = a.t_c
-    beds = {"shallow": (6000, tc), "deep": (12000, tc)}
+    beds = {"shallow": (6000, tc)} | ({"deep": (12000, tc)} if a.deep else {})
     beds.update({f"shallow_tc{t:g}": (6000, t) for t in a.other_t_c})
     with cf.ThreadPoolExecutor(max_workers=a.jobs) as pool:
         jobs = {k: pool.submit(dense.run, os.path.join(a.bin, "deposition-viscoelastic"),
-                               ["--grains", str(n), "--width", "0.016", "--max-time", "1", "--t-c", str(t)],
+                               ["--grains", str(n), "--width", repr(SIDE), "--max-time", "1", "--t-c", str(t)],
                                os.path.join(runs, f"bed_{k}")) for k, (n, t) in beds.items()}
         bed = {k: j.result() for k, j in jobs.items()}
     for k, (s, err) in bed.items():
@@ -88,13 +110,28 @@ def main(argv=None):
             sys.exit(f"error: the {k} bed did not deposit: {err}")
 
     # (label, bed, n x n tiling, t_c, aim in m from the middle)
-    spots = [tuple(1e-3 * float(v) for v in sp.split(",")) for sp in a.spots]
-    if any(len(sp) != 2 or max(abs(v) for v in sp) > 0.008 for sp in spots):
-        sys.exit(f"error: --spots = {' '.join(a.spots)}: each x,y in mm, within 8 mm of the middle")
-    cases = [(f"shallow x{n}", "shallow", n, tc, (0, 0)) for n in a.replicates] + [("deep x1", "deep", 1, tc, (0, 0))]
+    cases = [(f"shallow x{n}", "shallow", n, tc, (0, 0)) for n in a.replicates]
+    cases += [("deep x1", "deep", 1, tc, (0, 0))] if a.deep else []
     cases += [(f"shallow x1, t_c {t:g} s", f"shallow_tc{t:g}", 1, t, (0, 0)) for t in a.other_t_c]
     cases += [(f"shallow x1 at ({1e3 * x:g}, {1e3 * y:g}) mm", "shallow", 1, tc, (x, y)) for x, y in spots]
-    aim_tag = lambda aim: "" if aim == (0, 0) else f"_at{1e3 * aim[0]:g},{1e3 * aim[1]:g}"  # noqa: E731
+    # The nudged runs: the same spot, the aim moved by k nm towards -x (a nudge the spot's own
+    # effect would turn into 1e-7 of a depth), so that what they scatter is the impact's chaos,
+    # which amplifies any difference, a rounding included. Their base is the spot's own run.
+    nudged = {}  # base label -> [nudged labels]
+    for base, aim in (("shallow x1", (0, 0)), (f"shallow x1 at ({1e3 * HALF:g}, {1e3 * HALF:g}) mm", (HALF, HALF))):
+        for k in range(1, a.nudges + 1):
+            label = f"{base}, nudged {k} nm"
+            nudged.setdefault(base, []).append(label)
+            cases.append((label, "shallow", 1, tc, (aim[0] - k * NUDGE, aim[1])))
+        if a.nudges and base not in [c[0] for c in cases]:  # the base spot, when the options left it out
+            cases.append((base, "shallow", 1, tc, aim))
+    is_nudged = {lab for labs in nudged.values() for lab in labs}
+    nudge_of = {lab: k + 1 for labs in nudged.values() for k, lab in enumerate(labs)}
+
+    def aim_tag(label, aim):
+        if label in is_nudged:  # 8 mm - 1 nm prints as 8 mm at six digits
+            return f"_at{1e3 * (aim[0] + nudge_of[label] * NUDGE):g},{1e3 * aim[1]:g}_nudge{nudge_of[label]}nm"
+        return "" if aim == (0, 0) else f"_at{1e3 * aim[0]:g},{1e3 * aim[1]:g}"
     imp = {}
     with cf.ThreadPoolExecutor(max_workers=a.jobs) as pool:
         jobs = {}
@@ -106,7 +143,7 @@ def main(argv=None):
                 if aim != (0, 0):
                     args += ["--aim-x", repr(aim[0]), "--aim-y", repr(aim[1])]
                 jobs[(label, h)] = pool.submit(dense.run, exe("impact"), args,
-                                               os.path.join(runs, f"impact_{b}_x{n}_h{h:g}{aim_tag(aim)}"))
+                                               os.path.join(runs, f"impact_{b}_x{n}_h{h:g}{aim_tag(label, aim)}"))
         for k, j in jobs.items():
             imp[k] = j.result()
 
@@ -122,7 +159,7 @@ def main(argv=None):
             if s is None:
                 rows.append(dict(bed=label, drop_height=h, error=err))
                 continue
-            rows.append(dict(bed=label, grains=s["grains"], side=0.016 * n, surface=s_bed["surface"], t_c=t,
+            rows.append(dict(bed=label, grains=s["grains"], side=SIDE * n, surface=s_bed["surface"], t_c=t,
                              aim_x=aim[0], aim_y=aim[1], drop_height=h, impact_speed=s["impact_speed"], final_depth=s["final_depth"],
                              total_drop=s["total_drop"], stopping_time=s["stopping_time"],
                              dissipated_over_energy_brought=s["dissipated"] / (s["impact_energy"] + s["potential_lost"]),
@@ -133,9 +170,9 @@ def main(argv=None):
         low_ran = all(imp[(label, h)][0] is not None for h in a.heights[:2])
         fits[label] = (fit_exponent(pts) if len(pts) == len(a.heights) else None,
                        fit_exponent(pts[:2]) if low_ran else None)
-        if len(pts) >= 2 and aim == (0, 0):  # the spots: their spread, in the table below
+        if len(pts) >= 2 and aim == (0, 0) and label not in is_nudged:  # the spots: their spread, in the table below
             ax.loglog([p[0] for p in pts], [1e3 * p[1] for p in pts], "o-",
-                      label=f"{label}: {0.016 * n * 1e3:g} mm sides, {1e3 * s_bed['surface']:.1f} mm deep, "
+                      label=f"{label}: {SIDE * n * 1e3:g} mm sides, {1e3 * s_bed['surface']:.1f} mm deep, "
                             f"t_c {t:g} s" + (f": H^{fits[label][0]:.3f}" if fits[label][0] else ""))
     ok = [r for r in rows if "error" not in r]
     if ok:
@@ -155,9 +192,11 @@ def main(argv=None):
     rep = ["## The impact's depth law and the bed's size", "",
            f"`cases/impact_size.py`: `impact-{a.model} --diameter {a.diameter} --t-c {a.t_c:g}` at drop heights "
            f"{', '.join(f'{h:g}' for h in a.heights)} m on the reproduction's bed (`deposition-viscoelastic --grains "
-           f"6000 --width 0.016 --t-c {a.t_c:g}`), that bed tiled n x n sideways (`--replicate n`), and a bed twice "
-           "as deep (12000 grains); the reproduction's bed also hit off its middle (`--aim-x`, `--aim-y`). "
-           "Exponent: least squares of log d against log H.", "",
+           f"6000 --width {SIDE:g} --t-c {a.t_c:g}`), that bed tiled n x n sideways (`--replicate n`, n = "
+           f"{', '.join(map(str, a.replicates))})" + (", a bed twice as deep (12000 grains)" if a.deep else "") +
+           "; the reproduction's bed also hit off its middle (`--aim-x`, `--aim-y`)" +
+           (f", and at its middle and corner with the aim nudged by 1 - {a.nudges} nm" if a.nudges else "") +
+           ". Exponent: least squares of log d against log H.", "",
            "![size](impact_size.png)", "",
            "| bed | grains | side (mm) | depth of the bed (mm) | t_c (s) | h (m) | final depth (mm) | H (m) | "
            "stopping time (ms) | dissipated / brought | deepest overlap / R | wall time (s) |",
@@ -177,13 +216,9 @@ def main(argv=None):
     rep += [f"| {k} | {fmt(v[0])} | {fmt(v[1])} |" for k, v in fits.items()]
     # The spots of the reproduction's bed side by side: how much a depth and the exponent owe to
     # where the projectile lands (sample standard deviation over the spots that ran).
-    spot = [c[0] for c in cases if c[1] == "shallow" and c[2] == 1]  # the middle first, when x1 ran
+    spot = [c[0] for c in cases if c[1] == "shallow" and c[2] == 1 and c[0] not in is_nudged]  # the middle first
     if len(spot) > 1:
-        def spread(vs):
-            m = sum(vs) / len(vs)
-            sd = math.sqrt(sum((v - m) ** 2 for v in vs) / (len(vs) - 1)) if len(vs) > 1 else float("nan")
-            return m, sd, min(vs), max(vs)
-        rep += ["", f"The reproduction's bed (16 mm sides) hit at {len(spot)} spots ("
+        rep += ["", f"The reproduction's bed ({1e3 * SIDE:g} mm sides) hit at {len(spot)} spots ("
                 f"{', '.join(k.split(' at ')[1] if ' at ' in k else '(0, 0) mm' for k in spot)} from the middle):", "",
                 "| h (m) | spots | mean final depth (mm) | standard deviation (mm) | smallest - largest (mm) | sd / mean |",
                 "|---|---|---|---|---|---|"]
@@ -202,12 +237,12 @@ def main(argv=None):
     # from its edge), so each spot of the single bed has a series of widths.
     series = {}
     for label, b, n, t, aim in cases:
-        if b != "shallow" or t != tc:
+        if b != "shallow" or t != tc or label in is_nudged:
             continue
         if n == 1:
             spot_mm = (round(1e3 * aim[0], 6), round(1e3 * aim[1], 6))
         elif aim == (0, 0):
-            spot_mm = (0.0, 0.0) if n % 2 else (8.0, 8.0)
+            spot_mm = (0.0, 0.0) if n % 2 else (1e3 * HALF, 1e3 * HALF)
         else:
             continue
         series.setdefault(spot_mm, []).append((n, label))
@@ -221,7 +256,26 @@ def main(argv=None):
             for n, label in members:
                 ds = [f"{1e3 * imp[(label, h)][0]['final_depth']:.2f}" if imp[(label, h)][0] is not None else "failed"
                       for h in a.heights]
-                rep.append(f"| ({spot_mm[0]:g}, {spot_mm[1]:g}) | {16 * n} | " + " | ".join(ds) + f" | {fmt(fits[label][0])} |")
+                rep.append(f"| ({spot_mm[0]:g}, {spot_mm[1]:g}) | {1e3 * SIDE * n:g} | " + " | ".join(ds) + f" | {fmt(fits[label][0])} |")
+    # The nudged runs beside their base: the scatter of chaos alone, against which the spots'
+    # scatter and the widths' moves are to be read.
+    if nudged:
+        rep += ["", f"The same spot hit again with the aim moved by 1 - {a.nudges} nm in -x (1e-6 of a grain's diameter: "
+                "what these scatter is the impact's chaos, not the spot; sample standard deviation over the base run "
+                "and its nudges):", "",
+                "| spot | h (m) | runs | final depths (mm): base, nudged | mean (mm) | standard deviation (mm) | sd / mean |",
+                "|---|---|---|---|---|---|---|"]
+        for base, labs in nudged.items():
+            for h in a.heights:
+                ds = [1e3 * imp[(k, h)][0]["final_depth"] for k in [base] + labs if imp[(k, h)][0] is not None]
+                if len(ds) > 1:
+                    m, sd, _, _ = spread(ds)
+                    rep.append(f"| {base} | {h:g} | {len(ds)} | {', '.join(f'{d:.2f}' for d in ds)} | {m:.2f} | "
+                               f"{sd:.2f} | {sd / m:.3f} |")
+            ex = [fits[k][0] for k in [base] + labs if fits[k][0] is not None]
+            if len(ex) > 1:
+                m, sd, lo_, hi_ = spread(ex)
+                rep += [f"| {base} | exponent | {len(ex)} | {', '.join(f'{e:.3f}' for e in ex)} | {m:.3f} | {sd:.3f} | |"]
     rep.append("")
     with open(os.path.join(a.out, "report.md"), "w") as f:
         f.write("\n".join(rep))

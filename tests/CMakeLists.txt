@@ -33,6 +33,8 @@ if(DEM_PYTHON)
            --bin ${CMAKE_BINARY_DIR}/bin --out ${CMAKE_BINARY_DIR}/accuracy_short)
   # Which finished runs the sweeps' --reuse keeps (cases/dense.py).
   add_test(NAME scripts_reuse COMMAND ${DEM_PYTHON} ${CMAKE_SOURCE_DIR}/tests/test_reuse.py)
+  # impact_size.py's run folders, nudged aims and report, on stand-in binaries.
+  add_test(NAME scripts_impact_size COMMAND ${DEM_PYTHON} ${CMAKE_SOURCE_DIR}/tests/test_impact_size.py)
 endif()
 # ctest -j2 runs two suites at once on two cores: one OpenMP thread each (the thread tests set
 # their own counts), so that no suite's threads wait for a core the other suite holds.
