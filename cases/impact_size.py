@@ -17,10 +17,14 @@ same drop heights on
   - the reproduction's bed hit at other spots (--spots, impact --aim-x/--aim-y; the corner
     (8, 8) mm is the spot the middles of the 2 x 2 and 4 x 4 tilings hit), for the scatter a
     spot brings;
+  - the reproduction's bed hit at its middle and its corner with the aim moved by 1, 2, ...
+    --nudges nm: a millionth of a grain's diameter, so what these runs scatter is the impact's
+    chaos alone (docs/dense/size/nudges: 1.7 - 2.3 % of a depth);
 
 and fits the exponent of final depth against H on each. Not part of the reproduction (about 80
-minutes on two cores, 10 more for the spots and about an hour more for the 4 x 4 tiling, whose
-three impacts took 32 - 38 minutes of one core each; docs/dense/size has its last report).
+minutes on two cores, 10 more for the spots, 15 more for three nudges and about an hour more for
+the 4 x 4 tiling, whose three impacts took 32 - 38 minutes of one core each; docs/dense/size
+has its last report, docs/dense/size/nudges that of five nudges).
 
     /usr/bin/python3 cases/impact_size.py --bin build/bin --out results/impact_size
 """
