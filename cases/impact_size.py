@@ -122,20 +122,16 @@ def main(argv=None):
     # effect would turn into 1e-7 of a depth), so that what they scatter is the impact's chaos,
     # which amplifies any difference, a rounding included. Their base is the spot's own run.
     nudged = {}  # base label -> [nudged labels]
+    nudge_tag = {}  # nudged label -> its run folder's tag: 8 mm - 1 nm prints as 8 mm at six digits
     for base, aim in (("shallow x1", (0, 0)), (f"shallow x1 at ({1e3 * HALF:g}, {1e3 * HALF:g}) mm", (HALF, HALF))):
         for k in range(1, a.nudges + 1):
             label = f"{base}, nudged {k} nm"
             nudged.setdefault(base, []).append(label)
+            nudge_tag[label] = f"_at{1e3 * aim[0]:g},{1e3 * aim[1]:g}_nudge{k}nm"
             cases.append((label, "shallow", 1, tc, (aim[0] - k * NUDGE, aim[1])))
         if a.nudges and base not in [c[0] for c in cases]:  # the base spot, when the options left it out
             cases.append((base, "shallow", 1, tc, aim))
-    is_nudged = {lab for labs in nudged.values() for lab in labs}
-    nudge_of = {lab: k + 1 for labs in nudged.values() for k, lab in enumerate(labs)}
-
-    def aim_tag(label, aim):
-        if label in is_nudged:  # 8 mm - 1 nm prints as 8 mm at six digits
-            return f"_at{1e3 * (aim[0] + nudge_of[label] * NUDGE):g},{1e3 * aim[1]:g}_nudge{nudge_of[label]}nm"
-        return "" if aim == (0, 0) else f"_at{1e3 * aim[0]:g},{1e3 * aim[1]:g}"
+    aim_tag = lambda label, aim: nudge_tag.get(label, "" if aim == (0, 0) else f"_at{1e3 * aim[0]:g},{1e3 * aim[1]:g}")  # noqa: E731
     imp = {}
     with cf.ThreadPoolExecutor(max_workers=a.jobs) as pool:
         jobs = {}
@@ -174,7 +170,7 @@ def main(argv=None):
         low_ran = all(imp[(label, h)][0] is not None for h in a.heights[:2])
         fits[label] = (fit_exponent(pts) if len(pts) == len(a.heights) else None,
                        fit_exponent(pts[:2]) if low_ran else None)
-        if len(pts) >= 2 and aim == (0, 0) and label not in is_nudged:  # the spots: their spread, in the table below
+        if len(pts) >= 2 and aim == (0, 0) and label not in nudge_tag:  # the spots: their spread, in the table below
             ax.loglog([p[0] for p in pts], [1e3 * p[1] for p in pts], "o-",
                       label=f"{label}: {SIDE * n * 1e3:g} mm sides, {1e3 * s_bed['surface']:.1f} mm deep, "
                             f"t_c {t:g} s" + (f": H^{fits[label][0]:.3f}" if fits[label][0] else ""))
@@ -193,13 +189,14 @@ def main(argv=None):
     dense.write_csv(os.path.join(a.out, "impact_size.csv"), COLUMNS,
                     [[r["bed"], r["drop_height"], "error", r["error"]] if "error" in r else [r[c] for c in COLUMNS]
                      for r in rows])
+    nudge_range = "1" if a.nudges == 1 else f"1 - {a.nudges}"
     rep = ["## The impact's depth law and the bed's size", "",
            f"`cases/impact_size.py`: `impact-{a.model} --diameter {a.diameter} --t-c {a.t_c:g}` at drop heights "
            f"{', '.join(f'{h:g}' for h in a.heights)} m on the reproduction's bed (`deposition-viscoelastic --grains "
            f"6000 --width {SIDE:g} --t-c {a.t_c:g}`), that bed tiled n x n sideways (`--replicate n`, n = "
            f"{', '.join(map(str, a.replicates))})" + (", a bed twice as deep (12000 grains)" if a.deep else "") +
            "; the reproduction's bed also hit off its middle (`--aim-x`, `--aim-y`)" +
-           (f", and at its middle and corner with the aim nudged by 1 - {a.nudges} nm" if a.nudges else "") +
+           (f", and at its middle and corner with the aim nudged by {nudge_range} nm" if a.nudges else "") +
            ". Exponent: least squares of log d against log H.", "",
            "![size](impact_size.png)", "",
            "| bed | grains | side (mm) | depth of the bed (mm) | t_c (s) | h (m) | final depth (mm) | H (m) | "
@@ -220,7 +217,7 @@ def main(argv=None):
     rep += [f"| {k} | {fmt(v[0])} | {fmt(v[1])} |" for k, v in fits.items()]
     # The spots of the reproduction's bed side by side: how much a depth and the exponent owe to
     # where the projectile lands (sample standard deviation over the spots that ran).
-    spot = [c[0] for c in cases if c[1] == "shallow" and c[2] == 1 and c[0] not in is_nudged]  # the middle first
+    spot = [c[0] for c in cases if c[1] == "shallow" and c[2] == 1 and c[0] not in nudge_tag]  # the middle first
     if len(spot) > 1:
         rep += ["", f"The reproduction's bed ({1e3 * SIDE:g} mm sides) hit at {len(spot)} spots ("
                 f"{', '.join(k.split(' at ')[1] if ' at ' in k else '(0, 0) mm' for k in spot)} from the middle):", "",
@@ -241,7 +238,7 @@ def main(argv=None):
     # from its edge), so each spot of the single bed has a series of widths.
     series = {}
     for label, b, n, t, aim in cases:
-        if b != "shallow" or t != tc or label in is_nudged:
+        if b != "shallow" or t != tc or label in nudge_tag:
             continue
         if n == 1:
             spot_mm = (round(1e3 * aim[0], 6), round(1e3 * aim[1], 6))
@@ -264,7 +261,7 @@ def main(argv=None):
     # The nudged runs beside their base: the scatter of chaos alone, against which the spots'
     # scatter and the widths' moves are to be read.
     if nudged:
-        rep += ["", f"The same spot hit again with the aim moved by 1 - {a.nudges} nm in -x (1e-6 of a grain's diameter: "
+        rep += ["", f"The same spot hit again with the aim moved by {nudge_range} nm in -x (1e-6 of a grain's diameter: "
                 "what these scatter is the impact's chaos, not the spot; sample standard deviation over the base run "
                 "and its nudges):", "",
                 "| spot | h (m) | runs | final depths (mm): base, nudged | mean (mm) | standard deviation (mm) | sd / mean |",
@@ -278,7 +275,7 @@ def main(argv=None):
                                f"{sd:.2f} | {sd / m:.3f} |")
             ex = [fits[k][0] for k in [base] + labs if fits[k][0] is not None]
             if len(ex) > 1:
-                m, sd, lo_, hi_ = spread(ex)
+                m, sd, _, _ = spread(ex)
                 rep += [f"| {base} | exponent | {len(ex)} | {', '.join(f'{e:.3f}' for e in ex)} | {m:.3f} | {sd:.3f} | |"]
     rep.append("")
     with open(os.path.join(a.out, "report.md"), "w") as f:
